@@ -1,0 +1,1 @@
+"""The zencbf command line: launcher, router, recorder, replay, viewer, reports, benchmarks."""

@@ -1,0 +1,1 @@
+"""The simulated world: scenarios, pymunk physics, LiDAR, and the world process."""
