@@ -1,0 +1,172 @@
+"""``zencbf replay FILE.mcap``: republish a recorded run over Zenoh at its recorded timing.
+
+Every recorded Zenoh key is published again with the recorded payload bytes, spaced by the
+recorded receive times divided by ``--speed``, so any subscriber (the viewer, a user's own
+node) sees a past run as if it were live. ``--prefix`` moves the keys from the recorded
+prefix to another one (``zencbf/r0/pose`` -> ``P/r0/pose``), so a replay can run beside a
+live run. Channels derived by the recorder (``/tf``) are not republished: they were never
+on the wire. Each sample carries the recorded sequence number as its attachment (8-byte
+little-endian uint64), as the original publishers did.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import struct
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import zenoh
+
+from tools.mcap_read import LogReader, McapLogError
+from tools.recorder import METADATA_NAME
+from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+
+_SEQ = struct.Struct("<Q")
+
+
+@dataclass
+class ReplayResult:
+    """What :func:`replay` did: samples published per key, skipped channels, problems."""
+
+    published: dict[str, int] = field(default_factory=dict)
+    skipped_topics: set[str] = field(default_factory=set)
+    problems: list[str] = field(default_factory=list)
+    duration_s: float = 0.0
+    interrupted: bool = False
+
+    @property
+    def total(self) -> int:
+        return sum(self.published.values())
+
+
+def remap_key(key: str, source_prefix: str, target_prefix: str | None) -> str | None:
+    """``key`` moved from ``source_prefix`` to ``target_prefix``; None if it is not under it."""
+    if not key.startswith(source_prefix + "/"):
+        return None
+    if target_prefix is None:
+        return key
+    return target_prefix + key[len(source_prefix) :]
+
+
+def replay(
+    path: str,
+    session: Any,
+    *,
+    speed: float = 1.0,
+    prefix: str | None = None,
+    source_prefix: str | None = None,
+    stop: threading.Event | None = None,
+    on_publish: Callable[[str, bytes], None] | None = None,
+    sleep: Callable[[float], None] = time.sleep,
+    monotonic: Callable[[], float] = time.monotonic,
+) -> ReplayResult:
+    """Publish every recorded key of the log at ``path`` on ``session``.
+
+    ``speed``: playback rate (2.0 = twice as fast, ``math.inf`` = no waiting); must be > 0.
+    ``prefix``: publish under this prefix instead of the recorded one. ``source_prefix``:
+    the recorded prefix (default: the one in the log's metadata, else the first segment of
+    the first key). ``stop``: set it to end early. ``on_publish(key, payload)`` is called
+    after each sample. Raises :class:`tools.mcap_read.McapLogError` for an unreadable file.
+    """
+    if not speed > 0:
+        raise ValueError(f"speed must be > 0 (use inf for no waiting), got {speed}")
+    reader = LogReader(path)
+    result = ReplayResult()
+    publishers: dict[str, Any] = {}
+    t0: int | None = None
+    wall0 = 0.0
+    src = source_prefix
+    for channel, msg in reader.raw_messages():
+        if stop is not None and stop.is_set():
+            result.interrupted = True
+            break
+        if src is None:
+            src = reader.metadata.get(METADATA_NAME, {}).get("prefix")
+            if src is None:
+                src = channel.topic.lstrip("/").split("/", 1)[0]
+        key = None
+        if channel.metadata.get("derived") != "true":
+            key = remap_key(channel.topic, src, prefix)
+        if key is None:
+            result.skipped_topics.add(channel.topic)
+            continue
+        if t0 is None:
+            t0, wall0 = msg.log_time, monotonic()
+        if math.isfinite(speed):
+            delay = wall0 + (msg.log_time - t0) / 1e9 / speed - monotonic()
+            if delay > 0:
+                if stop is not None:
+                    if stop.wait(delay):
+                        result.interrupted = True
+                        break
+                else:
+                    sleep(delay)
+        publisher = publishers.get(key)
+        if publisher is None:
+            publisher = publishers[key] = session.declare_publisher(key)
+        publisher.put(msg.data, attachment=_SEQ.pack(msg.sequence))
+        result.published[key] = result.published.get(key, 0) + 1
+        if on_publish is not None:
+            on_publish(key, msg.data)
+    result.duration_s = monotonic() - wall0 if t0 is not None else 0.0
+    for publisher in publishers.values():
+        publisher.undeclare()
+    result.problems = list(reader.problems)
+    return result
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", metavar="FILE.mcap", help="the log to replay")
+    parser.add_argument(
+        "--speed", type=float, default=1.0, metavar="X", help="playback rate (default 1.0)"
+    )
+    parser.add_argument(
+        "--source-prefix",
+        metavar="P",
+        help="prefix the log was recorded under (default: from the log's metadata)",
+    )
+    add_zenoh_arguments(parser)
+    # --prefix of add_zenoh_arguments defaults to "zencbf"; replay keeps the recorded prefix
+    # unless one is given, so the default is resolved in main.
+    parser.set_defaults(prefix=None)
+
+
+def main(args: argparse.Namespace) -> int:
+    import signal
+
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        LogReader(args.input)
+    except McapLogError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    target = args.prefix
+    with zenoh.open(config_from_args(args)) as session:
+        where = f"under {target!r}" if target else "under its recorded prefix"
+        print(f"replaying {args.input} {where} at {args.speed}x", flush=True)
+        result = replay(
+            args.input,
+            session,
+            speed=args.speed,
+            prefix=target,
+            source_prefix=args.source_prefix,
+            stop=stop,
+        )
+    for problem in result.problems:
+        print(f"note: {problem}", file=sys.stderr)
+    state = "interrupted after" if result.interrupted else "done:"
+    print(
+        f"{state} {result.total} samples on {len(result.published)} keys "
+        f"in {result.duration_s:.1f} s",
+        flush=True,
+    )
+    return 0
+
