@@ -1,0 +1,303 @@
+"""The per-robot safety filter: a scan, a pose and a goal in, a unicycle command out.
+
+:class:`SafetyFilter` holds the only state (hold flag, d0, the previous input and the
+OSQP warm start); everything else is the pure functions of :mod:`agents.gp`,
+:mod:`agents.circulation`, :mod:`agents.nominal`, :mod:`agents.unicycle` and
+:mod:`agents.scan`. One step follows ALGORITHM.md sections 1-5:
+
+1. read the scan (see :mod:`agents.scan` for what NaN, inf, negative ranges mean);
+2. u_nom at the look-ahead point of the current pose;
+3. detected points -> greedy thinning -> GP -> h, grad h at the look-ahead point;
+4. hold logic and k_cir, k_sts, u_cir (depending on the variant);
+5. the QP; the SI input is mapped to the unicycle command.
+
+Differences from the published code, on purpose: with nothing detected the input
+bounds still hold (u = u_nom clipped per axis, which is the QP's exact answer with
+bounds only); a scan that cannot be interpreted, or a non-finite pose or goal, gives
+the command (0, 0) with a reason, and leaves the state untouched.
+
+Statuses in :attr:`StepRecord.status`: ``"solved"``, ``"no_obstacle"``,
+``"infeasible_kept_previous"`` (the QP had no solution: the previous step's u is
+applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents import gp
+from agents.circulation import (
+    HoldState,
+    circulation_coefficient,
+    circulation_direction,
+    release_hold,
+    start_hold,
+    status_bound,
+)
+from agents.nominal import nominal_input
+from agents.params import FilterParams
+from agents.qp import CbfQp
+from agents.scan import RayTable, read_scan
+from agents.unicycle import si_to_unicycle
+
+
+@dataclass(frozen=True)
+class VariantSpec:
+    """What a variant does: circulation row on/off, hold on/off, circulation angle (rad)."""
+
+    circulation: bool
+    hold: bool
+    theta_cir: float = math.pi / 2.0
+
+
+#: variant name -> behaviour. ``ce-cbf`` starts equal to ``ce-cbf-paper``.
+VARIANT_SPECS: dict[str, VariantSpec] = {
+    "cbf-qp": VariantSpec(circulation=False, hold=False),
+    "circulation": VariantSpec(circulation=True, hold=False),
+    "ce-cbf-paper": VariantSpec(circulation=True, hold=True),
+    "ce-cbf": VariantSpec(circulation=True, hold=True),
+}
+
+
+@dataclass
+class StepRecord:
+    """What the filter did in one step (units: m, m/s, rad/s; h dimensionless).
+
+    ``k_cir``/``k_sts`` are diagnostic only for ``cbf-qp`` (no circulation row).
+    ``points`` are the kept GP training points (N, 2), world frame.
+    ``solve_time_us`` is the wall time of the whole step.
+    """
+
+    variant: str
+    status: str
+    reason: str
+    h: float
+    grad_h: np.ndarray
+    k_cir: float
+    k_sts: float
+    hold: bool
+    u_nom: np.ndarray
+    u: np.ndarray
+    v: float
+    omega: float
+    n_points: int
+    points: np.ndarray
+    n_detected: int = 0
+    n_invalid: int = 0
+    u_cir: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    qp_iterations: int = 0
+    qp_solver: str = ""
+    solve_time_us: float = 0.0
+
+
+_NO_POINTS = np.zeros((0, 2))
+
+
+class SafetyFilter:
+    """The filter of one robot.
+
+    Args:
+        params: the parameter set (variant included).
+        rays: number of LiDAR rays, equally spaced over a full turn.
+        max_range: LiDAR range d_max (m); ranges at or beyond it are "no return".
+        qp_backend: "osqp" (OSQP, exact solver where OSQP fails) or "exact"
+            (see :mod:`agents.qp`).
+    """
+
+    def __init__(
+        self,
+        params: FilterParams,
+        *,
+        rays: int = 360,
+        max_range: float = 0.5,
+        qp_backend: str = "osqp",
+    ) -> None:
+        if not (isinstance(max_range, int | float) and math.isfinite(max_range) and max_range > 0):
+            raise ValueError(f"max_range must be a finite positive length (m), got {max_range!r}")
+        self.params = params
+        self.spec = VARIANT_SPECS[params.variant]
+        self.rays = rays
+        self.max_range = float(max_range)
+        self._table = RayTable(rays)
+        self._qp = CbfQp(bound=params.input_bound, backend=qp_backend)
+        self._b = params.b
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state: no hold, d0 cleared, previous u zero, no warm start."""
+        self.hold_state = HoldState()
+        self._prev_u = (0.0, 0.0)
+        self._qp.reset()
+
+    @property
+    def hold(self) -> bool:
+        """The hold flag after the last step."""
+        return self.hold_state.hold
+
+    def step(
+        self,
+        ranges: np.ndarray,
+        pose: Sequence[float],
+        goal: Sequence[float],
+        scan_pose: Sequence[float] | None = None,
+    ) -> tuple[tuple[float, float], StepRecord]:
+        """One filter step.
+
+        Args:
+            ranges: (rays,) LiDAR ranges (m), float32 or float64.
+            pose: robot centre and heading ``(x, y, theta)`` (m, m, rad) now.
+            goal: ``(gx, gy)`` (m).
+            scan_pose: pose the scan was taken from (default: ``pose``); ray j points
+                at ``scan_theta + j 2 pi / rays`` from its position.
+        Returns:
+            ``((v, omega), record)``: unicycle command (m/s, rad/s), always finite.
+        """
+        t0 = time.perf_counter_ns()
+        rec = self._step(ranges, pose, goal, scan_pose)
+        rec.solve_time_us = (time.perf_counter_ns() - t0) * 1e-3
+        return (rec.v, rec.omega), rec
+
+    def step_si(
+        self,
+        ranges: np.ndarray,
+        pose: Sequence[float],
+        goal: Sequence[float],
+        scan_pose: Sequence[float] | None = None,
+    ) -> StepRecord:
+        """Like :meth:`step`, returning only the record (SI input in ``record.u``)."""
+        return self.step(ranges, pose, goal, scan_pose)[1]
+
+    # ------------------------------------------------------------------------
+    def _refuse(self, status: str, reason: str, n_invalid: int = 0) -> StepRecord:
+        return StepRecord(
+            variant=self.params.variant,
+            status=status,
+            reason=reason,
+            h=math.nan,
+            grad_h=np.zeros(2),
+            k_cir=math.nan,
+            k_sts=math.nan,
+            hold=self.hold_state.hold,
+            u_nom=np.zeros(2),
+            u=np.zeros(2),
+            v=0.0,
+            omega=0.0,
+            n_points=0,
+            points=_NO_POINTS,
+            n_invalid=n_invalid,
+        )
+
+    def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
+        p = self.params
+        try:
+            px, py, th = (float(v) for v in pose)
+            gxg, gyg = (float(v) for v in goal)
+            sx, sy, sth = (px, py, th) if scan_pose is None else (float(v) for v in scan_pose)
+        except (TypeError, ValueError) as exc:
+            return self._refuse("bad_input", f"pose, goal and scan_pose must be numbers: {exc}")
+        if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
+            return self._refuse("bad_input", "pose, goal or scan_pose is not finite")
+
+        reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
+        if not reading.ok:
+            return self._refuse("bad_scan", reading.reason, reading.n_invalid)
+
+        lx = px + p.lookahead * math.cos(th)
+        ly = py + p.lookahead * math.sin(th)
+        unx, uny = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
+        spec = self.spec
+        n_detected = len(reading.rays)
+        u_cir = (0.0, 0.0)
+        iterations = 0
+        qp_solver = ""
+
+        if n_detected == 0:
+            # Nothing detected: no map constraint; the input bounds still hold.
+            bnd = self._qp.bound
+            ux = min(max(unx, -bnd), bnd)
+            uy = min(max(uny, -bnd), bnd)
+            h, ghx, ghy = 1.0, 0.0, 0.0
+            k_cir, k_sts = -1.0, -p.speed_limit
+            points = _NO_POINTS
+            status = "no_obstacle"
+        else:
+            rel = self._table.offsets(reading, sth)
+            d2 = gp.pairwise_sq_distances(rel)
+            kept = gp.thin_indices(d2, p.min_sample_distance)
+            beta = gp.fit_weights(
+                d2[np.ix_(kept, kept)],
+                length_scale=p.gp_length_scale,
+                sigma_f=p.gp_sigma_f,
+                sigma_y=p.gp_sigma_y,
+            )
+            rel_kept = rel[kept]
+            h, ghx, ghy = gp.value_and_grad(
+                rel_kept,
+                beta,
+                lx - sx,
+                ly - sy,
+                length_scale=p.gp_length_scale,
+                sigma_f=p.gp_sigma_f,
+                robot_radius=p.robot_radius,
+            )
+            points = rel_kept + (sx, sy)
+
+            dist = math.hypot(px - gxg, py - gyg)
+            state = self.hold_state
+            if spec.hold:
+                state = release_hold(state, dist, hold_release=p.hold_release)
+            if state.hold:
+                k_cir = 1.0
+            else:
+                k_cir = circulation_coefficient(
+                    unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
+                )
+                if spec.hold:
+                    state = start_hold(state, k_cir, dist, hold_threshold=p.hold_threshold)
+            self.hold_state = state
+            k_sts = status_bound(k_cir, k_abs=p.k_abs, speed_limit=p.speed_limit)
+
+            cir = None
+            if spec.circulation and (ghx != 0.0 or ghy != 0.0):
+                u_cir = circulation_direction(ghx, ghy, spec.theta_cir)
+                cir = u_cir
+            res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, cir, k_sts)
+            iterations = res.iterations
+            qp_solver = res.solver
+            if res.feasible:
+                ux, uy = res.ux, res.uy
+                status = "solved"
+            else:
+                ux, uy = self._prev_u
+                status = "infeasible_kept_previous"
+                reading_reason = reading.reason
+                reason = res.status + (f"; {reading_reason}" if reading_reason else "")
+
+        self._prev_u = (ux, uy)
+        v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
+        return StepRecord(
+            variant=p.variant,
+            status=status,
+            reason=reason if status == "infeasible_kept_previous" else reading.reason,
+            h=h,
+            grad_h=np.array((ghx, ghy)),
+            k_cir=k_cir,
+            k_sts=k_sts,
+            hold=self.hold_state.hold,
+            u_nom=np.array((unx, uny)),
+            u=np.array((ux, uy)),
+            v=v,
+            omega=omega,
+            n_points=len(points),
+            points=points,
+            n_detected=n_detected,
+            n_invalid=reading.n_invalid,
+            u_cir=np.array(u_cir),
+            qp_iterations=iterations,
+            qp_solver=qp_solver,
+        )

@@ -1,0 +1,98 @@
+"""Scan interpretation: which LiDAR rays are returns, and where they hit, in the world frame.
+
+Meaning of a range value ``r`` of ray j (ray j points at ``scan_theta + j 2 pi / rays``
+from the scan origin):
+
+- ``0 <= r < max_range``: a return (obstacle point at distance r, m).
+- ``r >= max_range``, ``+inf`` or NaN: no return (nothing within range).
+- ``r < 0`` (including ``-inf``): an invalid ray; ignored, and counted in the reason.
+
+A scan that cannot be interpreted at all (not a 1-D array of ``rays`` numbers, or every
+ray invalid) is *bad*: the filter then commands zero and says why in its record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ScanReading:
+    """What a scan says.
+
+    Attributes:
+        ok: False for a scan that cannot be interpreted (then ``reason`` says why).
+        rays: (M,) indices of the rays with a return, increasing.
+        ranges: (M,) their ranges (m), float64.
+        n_invalid: number of invalid (negative) rays ignored.
+        reason: "" when all is well; otherwise what was wrong with the scan.
+    """
+
+    ok: bool
+    rays: np.ndarray
+    ranges: np.ndarray
+    n_invalid: int
+    reason: str
+
+
+_EMPTY_I = np.zeros(0, dtype=np.intp)
+_EMPTY_F = np.zeros(0)
+
+
+def read_scan(ranges: object, *, rays: int, max_range: float) -> ScanReading:
+    """Interpret raw ranges (any array-like) following the rules of this module."""
+    try:
+        r = np.asarray(ranges, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        return ScanReading(
+            False, _EMPTY_I, _EMPTY_F, 0, f"bad scan: ranges are not numbers ({exc})"
+        )
+    if r.shape != (rays,):
+        return ScanReading(
+            False,
+            _EMPTY_I,
+            _EMPTY_F,
+            0,
+            f"bad scan: expected {rays} ranges in a 1-D array, got shape {r.shape}",
+        )
+    with np.errstate(invalid="ignore"):
+        hit = r < max_range  # False for NaN and +inf
+        neg = r < 0.0
+    n_invalid = int(np.count_nonzero(neg))
+    if n_invalid:
+        if n_invalid == rays:
+            return ScanReading(
+                False, _EMPTY_I, _EMPTY_F, n_invalid, "bad scan: every range is negative"
+            )
+        hit &= ~neg
+        reason = f"{n_invalid} negative range(s) ignored"
+    else:
+        reason = ""
+    idx = np.flatnonzero(hit)
+    return ScanReading(True, idx, r[idx], n_invalid, reason)
+
+
+class RayTable:
+    """Precomputed ray directions for a scanner with ``rays`` equally spaced rays."""
+
+    def __init__(self, rays: int) -> None:
+        if not isinstance(rays, int) or rays <= 0:
+            raise ValueError(f"rays must be a positive integer, got {rays!r}")
+        self.rays = rays
+        angles = np.arange(rays) * (2.0 * math.pi / rays)
+        self.cos = np.cos(angles)
+        self.sin = np.sin(angles)
+
+    def offsets(self, reading: ScanReading, scan_theta: float) -> np.ndarray:
+        """(M, 2) return points relative to the scan origin (m), world orientation."""
+        c, s = math.cos(scan_theta), math.sin(scan_theta)
+        ca = self.cos[reading.rays]
+        sa = self.sin[reading.rays]
+        out = np.empty((len(reading.rays), 2))
+        # cos(theta + phi) and sin(theta + phi), times the range
+        np.multiply(c * ca - s * sa, reading.ranges, out=out[:, 0])
+        np.multiply(s * ca + c * sa, reading.ranges, out=out[:, 1])
+        return out
