@@ -1,0 +1,274 @@
+"""Vectorised 2-D LiDAR: exact ray casting against segments and circles.
+
+Ray ``j`` of a robot at ``(x, y)`` with heading ``theta`` leaves the robot
+centre at angle ``theta + j * 2 pi / rays``; its reading is the distance (m) to
+the first segment or circle boundary it crosses at distance >= 0, or exactly
+``max_range`` when there is none within range.
+
+Cost does not grow with the size of the map: a :class:`SegmentGrid` (uniform
+grid, built once for the static walls) hands each origin only the walls within
+``max_range`` of it, and circles are culled by distance. All surviving
+(origin, candidate) pairs are then intersected with all rays in one numpy batch.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["SegmentGrid", "cast", "min_per_row", "near_circles", "near_segments", "ray_directions"]
+
+
+def ray_directions(rays: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cosines and sines of the ray angles ``j * 2 pi / rays`` in the robot frame, each (rays,)."""
+    angles = np.arange(rays) * (2.0 * math.pi / rays)
+    return np.cos(angles), np.sin(angles)
+
+
+class SegmentGrid:
+    """Uniform grid over fixed wall segments, answering "which walls are near these points".
+
+    Each cell lists every segment that may come within ``radius`` of a point in
+    the cell (a superset; :meth:`near` filters exactly). Points outside the grid
+    use the nearest border cell, which is still exact because every segment lies
+    inside the grid.
+
+    Args:
+        segments: (S, 4) rows ``[ax, ay, bx, by]`` (m).
+        radius: largest query radius (m) the grid serves, e.g. the LiDAR range.
+        cell: cell side (m); default ``radius / 2``.
+    """
+
+    def __init__(self, segments: np.ndarray, *, radius: float, cell: float | None = None) -> None:
+        segs = np.asarray(segments, dtype=float).reshape(-1, 4)
+        if radius <= 0:
+            raise ValueError(f"radius must be > 0 m, got {radius}")
+        self.segments = segs
+        self.radius = float(radius)
+        self.cell = float(cell) if cell is not None else self.radius / 2.0
+        if segs.shape[0] == 0:
+            self.origin = np.zeros(2)
+            self.shape = (1, 1)
+            self.table = np.full((1, 1), -1, dtype=np.intp)
+            return
+        lo = np.minimum(segs[:, :2], segs[:, 2:]).min(axis=0)
+        hi = np.maximum(segs[:, :2], segs[:, 2:]).max(axis=0)
+        self.origin = lo
+        nx, ny = (np.floor((hi - lo) / self.cell).astype(int) + 1).tolist()
+        self.shape = (nx, ny)
+        reach = self.radius + self.cell * math.sqrt(0.5)  # radius + half the cell diagonal
+        cells: list[list[int]] = [[] for _ in range(nx * ny)]
+        for s, seg in enumerate(segs):
+            a, b = seg[:2], seg[2:]
+            c0 = np.floor((np.minimum(a, b) - reach - lo) / self.cell).astype(int)
+            c1 = np.floor((np.maximum(a, b) + reach - lo) / self.cell).astype(int)
+            c0 = np.maximum(c0, 0)
+            c1 = np.minimum(c1, [nx - 1, ny - 1])
+            ix, iy = np.meshgrid(
+                np.arange(c0[0], c1[0] + 1), np.arange(c0[1], c1[1] + 1), indexing="ij"
+            )
+            ix, iy = ix.ravel(), iy.ravel()
+            centres = lo + (np.stack([ix, iy], axis=1) + 0.5) * self.cell
+            near = _point_segment_distances(centres, seg[None, :])[:, 0] <= reach
+            for k in (ix[near] * ny + iy[near]).tolist():
+                cells[k].append(s)
+        width = max(1, max(len(c) for c in cells))
+        table = np.full((nx * ny, width), -1, dtype=np.intp)
+        for k, c in enumerate(cells):
+            table[k, : len(c)] = c
+        self.table = table
+
+    def near(
+        self, points: np.ndarray, radius: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pairs ``(point index, segment index)`` with the segment within ``radius`` (m).
+
+        Args:
+            points: (R, 2) query points (m).
+            radius: at most the grid's radius; default the grid's radius.
+
+        Returns:
+            ``(pi, si, dist)``: (P,) point indices (sorted), (P,) segment indices,
+            (P,) point-to-segment distances (m).
+        """
+        r = self.radius if radius is None else float(radius)
+        if r > self.radius * (1 + 1e-12):
+            raise ValueError(f"query radius {r} m exceeds the grid's {self.radius} m; rebuild it")
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if self.segments.shape[0] == 0 or pts.shape[0] == 0:
+            empty = np.empty(0, dtype=np.intp)
+            return empty, empty, np.empty(0)
+        nx, ny = self.shape
+        c = np.floor((pts - self.origin) / self.cell).astype(np.intp)
+        cx = np.clip(c[:, 0], 0, nx - 1)
+        cy = np.clip(c[:, 1], 0, ny - 1)
+        cand = self.table[cx * ny + cy]  # (R, W)
+        pi, slot = np.nonzero(cand >= 0)
+        si = cand[pi, slot]
+        d = _pair_distances(pts[pi], self.segments[si])
+        keep = d <= r
+        return pi[keep], si[keep], d[keep]
+
+
+def _pair_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance (m) from ``points[k]`` (P, 2) to ``segments[k]`` (P, 4); shape (P,)."""
+    a = segments[:, :2]
+    ab = segments[:, 2:] - a
+    ap = points - a
+    length2 = np.einsum("ij,ij->i", ab, ab)
+    t = np.einsum("ij,ij->i", ap, ab) / np.where(length2 > 0, length2, 1.0)
+    np.clip(t, 0.0, 1.0, out=t)
+    return np.hypot(ap[:, 0] - t * ab[:, 0], ap[:, 1] - t * ab[:, 1])
+
+
+def _point_segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """All distances (m) from (R, 2) points to (S, 4) segments; shape (R, S)."""
+    r, s = points.shape[0], segments.shape[0]
+    return _pair_distances(np.repeat(points, s, axis=0), np.tile(segments, (r, 1))).reshape(r, s)
+
+
+def near_segments(
+    points: np.ndarray, segments: np.ndarray | SegmentGrid, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs ``(point index, segment index)`` within ``radius`` (m), and the segment rows.
+
+    ``segments`` is either a prebuilt :class:`SegmentGrid` or a plain (S, 4)
+    array (checked against every point: fine for small maps).
+
+    Returns:
+        ``(pi, si, dist, rows)``: (P,) point indices (sorted), (P,) segment
+        indices, (P,) distances (m), and the (S, 4) array the indices refer to.
+    """
+    if isinstance(segments, SegmentGrid):
+        return (*segments.near(points, radius), segments.segments)
+    segs = np.asarray(segments, dtype=float).reshape(-1, 4)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if segs.shape[0] == 0 or pts.shape[0] == 0:
+        empty = np.empty(0, dtype=np.intp)
+        return empty, empty, np.empty(0), segs
+    dist = _point_segment_distances(pts, segs)
+    pi, si = np.nonzero(dist <= radius)
+    return pi, si, dist[pi, si], segs
+
+
+def near_circles(
+    points: np.ndarray,
+    circles: np.ndarray,
+    radius: float,
+    skip: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``(point index, circle index)`` whose circle boundary comes within ``radius``.
+
+    Args:
+        points: (R, 2) query points (m).
+        circles: (C, 3) rows ``[cx, cy, r]`` (m).
+        radius: query radius (m).
+        skip: (R,) circle index each point ignores (its own body), or -1.
+
+    Returns:
+        Two (P,) integer arrays, sorted by point index.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    circ = np.asarray(circles, dtype=float).reshape(-1, 3)
+    if circ.shape[0] == 0 or pts.shape[0] == 0:
+        empty = np.empty(0, dtype=np.intp)
+        return empty, empty
+    dx = pts[:, 0:1] - circ[None, :, 0]
+    dy = pts[:, 1:2] - circ[None, :, 1]
+    # Boundary within radius: the circle's nearest rim point is at |d - r| <= radius.
+    close = np.abs(np.sqrt(dx * dx + dy * dy) - circ[None, :, 2]) <= radius
+    if skip is not None:
+        skip = np.asarray(skip, dtype=np.intp)
+        own = skip >= 0
+        close[np.nonzero(own)[0], skip[own]] = False
+    pi, ci = np.nonzero(close)
+    return pi, ci
+
+
+def cast(
+    origins: np.ndarray,
+    headings: np.ndarray,
+    *,
+    rays: int,
+    max_range: float,
+    segments: np.ndarray | SegmentGrid,
+    circles: np.ndarray,
+    skip_circle: np.ndarray | None = None,
+) -> np.ndarray:
+    """Range readings of ``R`` LiDARs at once.
+
+    Args:
+        origins: (R, 2) ray origins, the robot centres (m).
+        headings: (R,) headings (rad); ray j is at ``heading + j * 2 pi / rays``.
+        rays: rays per scan.
+        max_range: maximum range (m); rays with no return read exactly this.
+        segments: (S, 4) walls ``[ax, ay, bx, by]`` (m), or a :class:`SegmentGrid`
+            over them (faster for large maps; its radius must be >= max_range).
+        circles: (C, 3) discs ``[cx, cy, r]`` (m): static discs and robot bodies.
+        skip_circle: (R,) index into ``circles`` of each origin's own body, or -1.
+
+    Returns:
+        (R, rays) float32 ranges (m) in ``[0, max_range]``.
+    """
+    o = np.asarray(origins, dtype=float).reshape(-1, 2)
+    th = np.asarray(headings, dtype=float).reshape(-1)
+    n = o.shape[0]
+    out = np.full((n, rays), max_range, dtype=float)
+    cos_j, sin_j = ray_directions(rays)
+    ch, sh = np.cos(th), np.sin(th)
+
+    pi, si, _, segs = near_segments(o, segments, max_range)
+    if pi.size:
+        # Segment end points in each origin's own frame (rotated by -heading).
+        c, s = ch[pi, None], sh[pi, None]
+        rel = segs[si].reshape(-1, 2, 2) - o[pi, None, :]
+        ax = c[:, 0:1] * rel[:, 0, 0:1] + s[:, 0:1] * rel[:, 0, 1:2]
+        ay = c[:, 0:1] * rel[:, 0, 1:2] - s[:, 0:1] * rel[:, 0, 0:1]
+        bx = c[:, 0:1] * rel[:, 1, 0:1] + s[:, 0:1] * rel[:, 1, 1:2]
+        by = c[:, 0:1] * rel[:, 1, 1:2] - s[:, 0:1] * rel[:, 1, 0:1]
+        ex, ey = bx - ax, by - ay
+        # Ray t*d meets a + u*e: t = (a x e)/(d x e), u = (a x d)/(d x e).
+        denom = cos_j * ey - sin_j * ex  # (P, rays)
+        t_num = ax * ey - ay * ex  # (P, 1)
+        u_num = ax * sin_j - ay * cos_j  # (P, rays)
+        sign = np.sign(denom)
+        t_num = t_num * sign
+        u_num *= sign
+        denom *= sign  # now >= 0
+        hit = (denom > 0) & (t_num >= 0) & (u_num >= 0) & (u_num <= denom)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(hit, t_num / denom, np.inf)
+        min_per_row(out, pi, t)
+
+    ci_p, ci = near_circles(o, circles, max_range, skip_circle)
+    if ci_p.size:
+        circ = np.asarray(circles, dtype=float).reshape(-1, 3)[ci]
+        rx, ry = circ[:, 0] - o[ci_p, 0], circ[:, 1] - o[ci_p, 1]
+        c, s = ch[ci_p], sh[ci_p]
+        lx = (c * rx + s * ry)[:, None]
+        ly = (c * ry - s * rx)[:, None]
+        rho2 = (circ[:, 2] ** 2)[:, None]
+        b = cos_j * lx + sin_j * ly  # (P, rays): projection of the centre on the ray
+        q = (lx * lx + ly * ly) - rho2  # (P, 1): > 0 when the origin is outside
+        disc = b * b - q
+        root = np.sqrt(np.maximum(disc, 0.0))
+        near = b - root
+        # From outside: the near crossing, if ahead. From inside: the far crossing.
+        t = np.where(q > 0, near, b + root)
+        t = np.where((disc >= 0) & (t >= 0), t, np.inf)
+        min_per_row(out, ci_p, t)
+
+    np.minimum(out, max_range, out=out)
+    return out.astype(np.float32)
+
+
+def min_per_row(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
+    """In place ``out[rows[k]] = min(out[rows[k]], values[k])``; ``rows`` (P,) sorted, non-empty.
+
+    ``values`` is (P,) for a 1-D ``out`` or (P, W) for an (R, W) ``out``.
+    """
+    starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+    per_row = np.minimum.reduceat(values, starts, axis=0)
+    which = rows[starts]
+    out[which] = np.minimum(out[which], per_row)

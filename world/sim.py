@@ -1,0 +1,447 @@
+"""Physics and bookkeeping of a scenario: pymunk bodies, LiDAR scans, per-robot records.
+
+Robots are dynamic discs of radius :data:`~world.scenario.ROBOT_RADIUS` driven as
+unicycles: each :meth:`Sim.step` sets every body's velocity to
+``v [cos theta, sin theta]`` and its angular velocity to ``omega``, then advances
+pymunk by ``dt``. Walls (polygon outlines, segments) and discs are static
+shapes, so pymunk stops robots at them instead of letting them pass.
+
+Bookkeeping per robot: contact starts (robot-obstacle and robot-robot counted
+separately; a touch that goes on counts once), the true clearance (robot body
+surface to the nearest obstacle or other body, m, negative when overlapping;
+its minimum over the run), path length (m) and the time its look-ahead point
+first came within :data:`GOAL_TOLERANCE` of its goal.
+
+Same scenario, same seed and same commands give identical poses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from world.lidar import SegmentGrid, cast, min_per_row
+from world.scenario import ROBOT_RADIUS, Scenario
+
+#: A look-ahead point this close to its goal (m) counts as having reached it.
+GOAL_TOLERANCE = 0.05
+#: Distance (m) of the look-ahead point ahead of the robot centre (ALGORITHM.md 1).
+LOOKAHEAD = 0.06
+
+_ROBOT, _OBSTACLE = 1, 2
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Command limits; commands beyond them are clamped (and reported).
+
+    The filter's inputs stay well inside: |v| <= 0.2828 m/s and
+    |omega| = |u_perp| / l <= 4.7 rad/s with l = 0.06 m.
+    """
+
+    v_max: float = 1.0  #: m/s
+    omega_max: float = 10.0  #: rad/s
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened during a step.
+
+    Attributes:
+        kind: ``"contact_start"``, ``"contact_end"`` or ``"goal_reached"``.
+        robot: index of the robot concerned.
+        other: what it touched: ``"obstacles[k]"`` or the other robot's name;
+            ``""`` for ``goal_reached``.
+        position: contact point (m) for a start, robot centre otherwise.
+        time: simulated time (s) at the end of the step.
+    """
+
+    kind: str
+    robot: int
+    other: str
+    position: tuple[float, float]
+    time: float
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What :meth:`Sim.step` did.
+
+    Attributes:
+        tick: tick count after the step.
+        time: simulated time after the step (s).
+        events: contact starts and ends (one per robot involved) and goals reached.
+        bad_command: (R,) bool, rows that held NaN/inf and were replaced by 0.
+        clamped: (R,) bool, rows clamped to the :class:`Limits`.
+    """
+
+    tick: int
+    time: float
+    events: tuple[Event, ...]
+    bad_command: np.ndarray
+    clamped: np.ndarray
+
+
+@dataclass
+class RobotStats:
+    """Running record of one robot.
+
+    Attributes:
+        obstacle_contacts: contact starts with obstacles.
+        robot_contacts: contact starts with other robots.
+        min_clearance: smallest clearance so far (m); capped at the LiDAR range
+            minus the robot radius (nothing nearer than that).
+        path_length: distance travelled by the centre (m); teleports excluded.
+        reached_at: first time (s) the look-ahead point came within
+            :data:`GOAL_TOLERANCE` of the goal, or None.
+    """
+
+    obstacle_contacts: int = 0
+    robot_contacts: int = 0
+    min_clearance: float = math.inf
+    path_length: float = 0.0
+    reached_at: float | None = None
+
+    @property
+    def contacts(self) -> int:
+        """All contact starts."""
+        return self.obstacle_contacts + self.robot_contacts
+
+
+class Sim:
+    """The world of one scenario: physics, LiDAR and bookkeeping.
+
+    Args:
+        scenario: what to simulate.
+        limits: command limits (clamped beyond).
+        lidar_noise: standard deviation (m) of Gaussian noise added to LiDAR
+            returns (not to ``max_range`` readings); 0 for exact scans.
+        seed: default seed of :meth:`reset` (noise generator).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        limits: Limits | None = None,
+        lidar_noise: float = 0.0,
+        seed: int | None = None,
+    ) -> None:
+        if lidar_noise < 0 or not math.isfinite(lidar_noise):
+            raise ValueError(f"lidar_noise must be a finite number >= 0 m, got {lidar_noise}")
+        self.scenario = scenario
+        self.limits = limits or Limits()
+        self.lidar_noise = float(lidar_noise)
+        self.names: tuple[str, ...] = tuple(r.name for r in scenario.robots)
+        self.n = len(self.names)
+        self._segments = scenario.segments()
+        self._static_circles = scenario.circles()
+        self._grid = SegmentGrid(self._segments, radius=scenario.lidar.range)
+        self._skip = len(self._static_circles) + np.arange(self.n)
+        self.reset(seed)
+
+    # ---- lifecycle ----------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> None:
+        """Put every robot back at its start, zero the clock and the records.
+
+        ``seed`` seeds the LiDAR noise (irrelevant when ``lidar_noise`` is 0).
+        """
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+        self.tick = 0
+        self.time = 0.0
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        # Overlap pymunk tolerates (m; the default 0.1 assumes pixels), and full correction of
+        # any overlap at the next (sub)step: with velocities set anew each step, a weaker bias
+        # would let a robot pushing on a wall sink into it.
+        space.collision_slop = 1e-5
+        space.collision_bias = 0.0
+        self._space = space
+        self._shape_owner: dict[pymunk.Shape, tuple[str, int]] = {}
+        self._bodies: list[pymunk.Body] = []
+        for k, o in enumerate(self.scenario.obstacles):
+            for ax, ay, bx, by in o.segments():
+                self._add_static(pymunk.Segment(space.static_body, (ax, ay), (bx, by), 0.0), k)
+            for cx, cy, r in o.circles():
+                self._add_static(pymunk.Circle(space.static_body, r, (cx, cy)), k)
+        for i, spec in enumerate(self.scenario.robots):
+            body = pymunk.Body(mass=1.0, moment=math.inf)
+            body.position = spec.start[:2]
+            body.angle = spec.start[2]
+            shape = pymunk.Circle(body, ROBOT_RADIUS)
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            shape.collision_type = _ROBOT
+            space.add(body, shape)
+            self._shape_owner[shape] = ("robot", i)
+            self._bodies.append(body)
+        space.on_collision(_ROBOT, _OBSTACLE, begin=self._on_begin, separate=self._on_separate)
+        space.on_collision(_ROBOT, _ROBOT, begin=self._on_begin, separate=self._on_separate)
+        self._touch: dict[tuple[int, str], set[pymunk.Shape]] = {}
+        self._pending: list[Event] = []
+        self._goals = np.array([r.goal for r in self.scenario.robots], dtype=float).reshape(-1, 2)
+        self._pose = np.array([r.start for r in self.scenario.robots], dtype=float).reshape(-1, 3)
+        self._stats = [RobotStats() for _ in range(self.n)]
+        self._scans: np.ndarray | None = None
+        self._clearance = np.full(self.n, math.inf)
+        self._observe(np.zeros(self.n))
+
+    def _add_static(self, shape: pymunk.Shape, obstacle: int) -> None:
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        shape.collision_type = _OBSTACLE
+        self._space.add(shape)
+        self._shape_owner[shape] = ("obstacle", obstacle)
+
+    # ---- stepping -----------------------------------------------------------
+
+    def step(self, commands: np.ndarray) -> StepInfo:
+        """Apply unicycle commands for one ``dt`` and advance physics and records.
+
+        Args:
+            commands: (R, 2) rows ``[v (m/s), omega (rad/s)]`` in robot order.
+
+        Raises:
+            ValueError: ``commands`` does not have shape (R, 2).
+        """
+        cmd = np.array(commands, dtype=float, copy=True)
+        if cmd.shape != (self.n, 2):
+            raise ValueError(f"commands must have shape ({self.n}, 2) [v, omega], got {cmd.shape}")
+        bad = ~np.isfinite(cmd).all(axis=1)
+        cmd[bad] = 0.0
+        lim = np.array([self.limits.v_max, self.limits.omega_max])
+        clamped = (np.abs(cmd) > lim).any(axis=1)
+        np.clip(cmd, -lim, lim, out=cmd)
+        th = self._pose[:, 2]
+        vx = cmd[:, 0] * np.cos(th)
+        vy = cmd[:, 0] * np.sin(th)
+        for body, bvx, bvy, w in zip(
+            self._bodies, vx.tolist(), vy.tolist(), cmd[:, 1].tolist(), strict=True
+        ):
+            body.velocity = (bvx, bvy)
+            body.angular_velocity = w
+        self._pending = []
+        # Two substeps: the first moves by the command and lets the solver remove the part
+        # of it that pushes into a contact; the second moves with what is left and pushes out
+        # any overlap the first made. Free motion is exactly v dt along the initial heading.
+        half = self.scenario.dt / 2
+        self._space.step(half)
+        self._space.step(half)
+        self.tick += 1
+        self.time = self.tick * self.scenario.dt
+        events = self._pending
+        for k, e in enumerate(events):  # stamp with the time after the step
+            events[k] = Event(e.kind, e.robot, e.other, e.position, self.time)
+        old = self._pose[:, :2].copy()
+        self._read_poses()
+        moved = np.hypot(*(self._pose[:, :2] - old).T)
+        events += self._observe(moved)
+        self._pending = []
+        return StepInfo(
+            tick=self.tick, time=self.time, events=tuple(events), bad_command=bad, clamped=clamped
+        )
+
+    def _read_poses(self) -> None:
+        pose = self._pose
+        for i, body in enumerate(self._bodies):
+            x, y = body.position
+            pose[i, 0] = x
+            pose[i, 1] = y
+            pose[i, 2] = body.angle
+        self._scans = None
+
+    def _observe(self, moved: np.ndarray) -> list[Event]:
+        """Update clearance, path length and goal records after the poses changed."""
+        events: list[Event] = []
+        self._clearance = self._compute_clearance()
+        la = self.lookahead_points()
+        near_goal = np.hypot(*(la - self._goals).T) <= GOAL_TOLERANCE
+        for i, st in enumerate(self._stats):
+            st.path_length += float(moved[i])
+            if self._clearance[i] < st.min_clearance:
+                st.min_clearance = float(self._clearance[i])
+            if near_goal[i] and st.reached_at is None:
+                st.reached_at = self.time
+                pos = (float(self._pose[i, 0]), float(self._pose[i, 1]))
+                events.append(Event("goal_reached", i, "", pos, self.time))
+        return events
+
+    def _compute_clearance(self) -> np.ndarray:
+        """(R,) clearance (m): body surface to nearest wall, disc or other body."""
+        horizon = self.scenario.lidar.range
+        p = self._pose[:, :2]
+        best = np.full(self.n, horizon)
+        pi, _, dist = self._grid.near(p, horizon)
+        if pi.size:
+            min_per_row(best, pi, dist)
+        circ = self._static_circles
+        if len(circ):
+            d = np.hypot(p[:, 0:1] - circ[None, :, 0], p[:, 1:2] - circ[None, :, 1])
+            np.minimum(best, (d - circ[None, :, 2]).min(axis=1), out=best)
+        if self.n > 1:
+            dx = p[:, 0:1] - p[None, :, 0]
+            dy = p[:, 1:2] - p[None, :, 1]
+            d = np.sqrt(dx * dx + dy * dy)
+            np.fill_diagonal(d, np.inf)
+            np.minimum(best, d.min(axis=1) - ROBOT_RADIUS, out=best)
+        return np.minimum(best, horizon) - ROBOT_RADIUS
+
+    # ---- pymunk callbacks -----------------------------------------------------
+
+    def _keys(self, arbiter: pymunk.Arbiter) -> list[tuple[int, str, pymunk.Shape]]:
+        """(robot index, what it touches, the touching shape) for each robot in the pair."""
+        a, b = arbiter.shapes
+        oa, ob = self._shape_owner.get(a), self._shape_owner.get(b)
+        if oa is None or ob is None:
+            return []
+        keys = []
+        for (kind, idx), (okind, oidx), shape in ((oa, ob, b), (ob, oa, a)):
+            if kind != "robot":
+                continue
+            other = f"obstacles[{oidx}]" if okind == "obstacle" else self.names[oidx]
+            keys.append((idx, other, shape))
+        return keys
+
+    def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, _data: object) -> None:
+        if space is not self._space:
+            return
+        points = arbiter.contact_point_set.points
+        for i, other, shape in self._keys(arbiter):
+            touching = self._touch.setdefault((i, other), set())
+            if not touching:
+                st = self._stats[i]
+                if other.startswith("obstacles["):
+                    st.obstacle_contacts += 1
+                else:
+                    st.robot_contacts += 1
+                if points:
+                    a, b = points[0].point_a, points[0].point_b
+                    pos = (float(a.x + b.x) / 2, float(a.y + b.y) / 2)
+                else:
+                    pos = (float(self._pose[i, 0]), float(self._pose[i, 1]))
+                self._pending.append(Event("contact_start", i, other, pos, self.time))
+            touching.add(shape)
+
+    def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, _data: object) -> None:
+        if space is not self._space:
+            return
+        for i, other, shape in self._keys(arbiter):
+            touching = self._touch.get((i, other))
+            if not touching:
+                continue
+            touching.discard(shape)
+            if not touching:
+                body = self._bodies[i]
+                pos = (float(body.position.x), float(body.position.y))
+                self._pending.append(Event("contact_end", i, other, pos, self.time))
+
+    # ---- read-outs ------------------------------------------------------------
+
+    def poses(self) -> np.ndarray:
+        """(R, 3) poses ``[x (m), y (m), heading (rad, in [-pi, pi))]``, a copy."""
+        pose = self._pose.copy()
+        pose[:, 2] = (pose[:, 2] + math.pi) % (2 * math.pi) - math.pi
+        return pose
+
+    def lookahead_points(self, l: float = LOOKAHEAD) -> np.ndarray:  # noqa: E741
+        """(R, 2) points ``l`` metres ahead of each robot centre (m)."""
+        p = self._pose
+        return p[:, :2] + l * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], axis=1)
+
+    def goals(self) -> np.ndarray:
+        """(R, 2) current goals (m), a copy."""
+        return self._goals.copy()
+
+    def clearances(self) -> np.ndarray:
+        """(R,) current clearance of each robot (m), capped at LiDAR range minus radius."""
+        return self._clearance.copy()
+
+    def stats(self) -> list[RobotStats]:
+        """Per-robot records so far (copies), in robot order."""
+        return [RobotStats(**vars(s)) for s in self._stats]
+
+    def scans(self) -> np.ndarray:
+        """(R, rays) float32 LiDAR ranges (m) at the current poses.
+
+        Ray j of robot i is at ``heading_i + j * 2 pi / rays`` from its centre;
+        no return reads exactly the LiDAR range. Computed once per pose.
+        """
+        if self._scans is None:
+            lidar = self.scenario.lidar
+            p = self._pose
+            robots = np.column_stack([p[:, :2], np.full(self.n, ROBOT_RADIUS)])
+            circles = np.vstack([self._static_circles, robots])
+            ranges = cast(
+                p[:, :2],
+                p[:, 2],
+                rays=lidar.rays,
+                max_range=lidar.range,
+                segments=self._grid,
+                circles=circles,
+                skip_circle=self._skip,
+            )
+            if self.lidar_noise > 0:
+                hit = ranges < lidar.range
+                noise = self._rng.normal(0.0, self.lidar_noise, size=ranges.shape)
+                noisy = np.clip(ranges + noise, 0.0, np.nextafter(lidar.range, 0.0))
+                ranges = np.where(hit, noisy, ranges).astype(np.float32)
+            self._scans = ranges
+        return self._scans
+
+    def scan(self, i: int) -> np.ndarray:
+        """(rays,) float32 ranges of robot ``i`` (see :meth:`scans`)."""
+        return self.scans()[i]
+
+    # ---- changes from outside -----------------------------------------------------
+
+    def set_goal(self, i: int, xy: tuple[float, float] | np.ndarray) -> None:
+        """Give robot ``i`` a new goal (m); its reach time starts over."""
+        goal = np.asarray(xy, dtype=float).reshape(2)
+        if not np.isfinite(goal).all():
+            raise ValueError(f"goal of robot {i} must be 2 finite numbers (m), got {xy!r}")
+        self._goals[i] = goal
+        self._stats[i].reached_at = None
+
+    def set_pose(self, i: int, pose: tuple[float, float, float] | np.ndarray) -> None:
+        """Teleport robot ``i`` to ``(x, y, heading)`` (m, m, rad); not added to its path."""
+        p = np.asarray(pose, dtype=float).reshape(3)
+        if not np.isfinite(p).all():
+            raise ValueError(f"pose of robot {i} must be 3 finite numbers, got {pose!r}")
+        body = self._bodies[i]
+        body.position = (float(p[0]), float(p[1]))
+        body.angle = float(p[2])
+        body.velocity = (0.0, 0.0)
+        self._space.reindex_shapes_for_body(body)
+        self._pose[i] = p
+        self._scans = None
+        self._observe(np.zeros(self.n))
+
+    def summary(self) -> dict[str, object]:
+        """JSON-ready per-robot records and totals (robot-robot contacts counted per pair)."""
+        robots = {
+            name: {
+                "obstacle_contacts": s.obstacle_contacts,
+                "robot_contacts": s.robot_contacts,
+                "min_clearance": s.min_clearance,
+                "path_length": s.path_length,
+                "reached_at": s.reached_at,
+            }
+            for name, s in zip(self.names, self._stats, strict=True)
+        }
+        obstacle = sum(s.obstacle_contacts for s in self._stats)
+        pairs = sum(s.robot_contacts for s in self._stats) // 2
+        reached = [s.reached_at for s in self._stats]
+        return {
+            "time": self.time,
+            "robots": robots,
+            "contacts": obstacle + pairs,
+            "obstacle_contacts": obstacle,
+            "robot_contacts": pairs,
+            "all_reached_at": None if None in reached else max(reached),  # type: ignore[type-var]
+            "min_clearance": min((s.min_clearance for s in self._stats), default=math.inf),
+        }
