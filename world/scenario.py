@@ -346,6 +346,7 @@ _LIDAR_KEYS = ("rays", "range", "period")
 _ROBOT_KEYS = ("name", "start", "goal", "filter")
 _EXPECT_KEYS = ("reach_all_within", "max_contacts")
 _OBSTACLE_KINDS = ("polygon", "circle", "segment")
+_SOLID = "; polygons and circles are solid: enclose robots with segments (walls) instead"
 
 
 class _Invalid(Exception):
@@ -678,15 +679,15 @@ class _Parser:
             for k, obstacle in enumerate(obstacles):
                 kind = type(obstacle).__name__.lower()
                 if obstacle.contains(xy):
-                    self.error(f"robots[{i}].start", f"inside obstacles[{k}] ({kind})")
+                    self.error(f"robots[{i}].start", f"inside obstacles[{k}] ({kind}){_SOLID}")
                 elif (d := obstacle.distance(xy)) <= ROBOT_RADIUS:
                     self.error(
                         f"robots[{i}].start",
                         f"touches obstacles[{k}] ({kind}): centre {d:.3f} m from it, "
                         f"need more than {ROBOT_RADIUS:g} m",
                     )
-                if obstacle.contains(r.goal):
-                    self.error(f"robots[{i}].goal", f"inside obstacles[{k}] ({kind}); unreachable")
+                if obstacle.contains(r.goal) and not obstacle.contains(xy):
+                    self.error(f"robots[{i}].goal", f"inside obstacles[{k}] ({kind}){_SOLID}")
 
 
 # ---------------------------------------------------------------------------
