@@ -223,7 +223,8 @@ class LogWriter:
     record :data:`METADATA_NAME` (values that are not strings are JSON-encoded), with
     ``prefix`` added. ``chunk_size`` in bytes (uncompressed), ``flush_interval`` in
     seconds: the longest time a written message may stay in memory. ``derive_tf``: write
-    a TFMessage on :data:`TF_TOPIC` for every pose. ``type_for_key(prefix, key) ->
+    a TFMessage on :data:`TF_TOPIC` for every pose (until a TFMessage arrives on the wire,
+    which makes derived ones redundant). ``type_for_key(prefix, key) ->
     (robot, topic, type name)`` and ``definition(type name) -> ros2msg text`` default to
     :mod:`schemas`; a key ``type_for_key`` rejects is not written, but counted in
     :attr:`unrecognised` and reported once on stderr.
@@ -331,7 +332,9 @@ class LogWriter:
         sequence = (seq if seq is not None else stats.received) & 0xFFFFFFFF
         self._writer.add_message(channel.id, log_time, payload, publish_time, sequence)
         self._unflushed += 1
-        if self.derive_tf and channel.type_name == POSE_TYPE:
+        if channel.type_name == TF_TYPE:
+            self.derive_tf = False  # the wire carries transforms itself: do not duplicate them
+        elif self.derive_tf and channel.type_name == POSE_TYPE:
             self._write_tf(channel, payload, log_time, publish_time)
         self.maybe_flush()
         return True
