@@ -143,7 +143,7 @@ class _Shared:
 
     def __init__(self, error: Callable[..., Exception]) -> None:
         self.counter = itertools.count()
-        self.subs: dict[tuple[str, str], str] = {}
+        self.subs: dict[str, str] = {}  # message type -> generated function
         self.ns: dict[str, Any] = {
             "np": np,
             "_Z": _ZEROS,
@@ -176,9 +176,32 @@ class _Gen:
         self.indent = 1
         self.fmt: list[str] = []
         self.run: list[str] = []  # fields in the pending struct run, for error messages
+        self.top = True  # generating the top-level function (not a sequence element's)
+        self._where = ""
 
     def name(self, prefix: str) -> str:
         return f"{prefix}{next(self.shared.counter)}"
+
+    def flush(self) -> None:
+        """Emit the pending struct run."""
+        raise NotImplementedError
+
+    def pad_line(self, a: int) -> str:
+        """Code that aligns the position to ``a`` at run time."""
+        raise NotImplementedError
+
+    def align(self, a: int) -> None:
+        """Align to ``a`` bytes: as padding in the struct run if known now, else at run time."""
+        if a <= 1:
+            return
+        pad = self.al.static_pad(a)
+        if pad is None:
+            self.flush()
+            self.emit(self.pad_line(a))
+            self.al.aligned(a)
+        elif pad:
+            self.fmt.append(f"{pad}x")
+            self.al.advance(pad)
 
     def const(self, prefix: str, value: Any) -> str:
         n = self.name(prefix)
@@ -189,8 +212,14 @@ class _Gen:
         self.lines.append("    " * self.indent + line)
 
     def where(self, path: str) -> None:
-        """Name the field being worked on, for error messages."""
-        self.emit(f"fld = {path!r}")
+        """Name the field being worked on, for the error message of the top-level function.
+
+        Sub-functions (one element of a sequence of messages) leave it alone: an error there
+        names the sequence field.
+        """
+        if self.top and path != self._where:
+            self.emit(f"fld = {path!r}")
+            self._where = path
 
     def min_size(self, msgtype: str) -> int:
         """A lower bound of the encoded size of ``msgtype`` (>= 1), for count checks."""
@@ -226,17 +255,9 @@ class _Encoder(_Gen):
         self.emit(f"out += {s}.pack({', '.join(self.args)})")
         self.fmt, self.args, self.run = [], [], []
 
-    def align(self, a: int) -> None:
-        if a <= 1:
-            return
-        pad = self.al.static_pad(a)
-        if pad is None:
-            self.flush()
-            self.emit(f"out += _Z[:({ORIGIN} - len(out)) & {a - 1}]")
-            self.al.aligned(a)
-        elif pad:
-            self.fmt.append(f"{pad}x")
-            self.al.advance(pad)
+    def pad_line(self, a: int) -> str:
+        """Code that pads ``out`` to a multiple of ``a`` bytes at run time."""
+        return f"out += _Z[:({ORIGIN} - len(out)) & {a - 1}]"
 
     def put(self, code: str, arg: str, path: str, size: int) -> None:
         """Add one item of the struct run."""
@@ -291,7 +312,7 @@ class _Encoder(_Gen):
             self.flush()
             if size > 4:
                 self.emit(f"if {v}.shape[0]:")
-                self.emit(f"    out += _Z[:({ORIGIN} - len(out)) & {size - 1}]")
+                self.emit(f"    {self.pad_line(size)}")
             self.emit(f"out += {v}.tobytes()")
             self.al.forget(min(size, 4))
             return
@@ -307,7 +328,7 @@ class _Encoder(_Gen):
         if fd.type == "string":
             b = self.name("b")
             self.emit(f"    {b} = _enc_str({item}, {fd.string_bound})")
-            self.emit(f"    out += _Z[:({ORIGIN} - len(out)) & 3]")
+            self.emit(f"    {self.pad_line(4)}")
             self.emit(f"    out += _U32.pack(len({b}) + 1)")
             self.emit(f"    out += {b}")
             self.emit("    out.append(0)")
@@ -317,14 +338,14 @@ class _Encoder(_Gen):
 
     def sub(self, msgtype: str) -> str:
         """Name of a generated ``fn(out, msg)`` appending one ``msgtype`` at any alignment."""
-        key = ("enc", msgtype)
-        if key not in self.shared.subs:
-            fn = self.shared.subs[key] = self.name("enc_")
+        if msgtype not in self.shared.subs:
+            fn = self.shared.subs[msgtype] = self.name("enc_")
             sub = _Encoder(self.defs, self.classes, self.shared, _Align(1))
+            sub.top = False
             sub.message(msgtype, "m", "")
             sub.flush()
             _define(self.ns, msgtype, [f"def {fn}(out, m):", *sub.lines])
-        return self.shared.subs[key]
+        return self.shared.subs[msgtype]
 
     def build(self, msgtype: str) -> EncodeFn:
         self.indent = 2
@@ -369,17 +390,9 @@ class _Decoder(_Gen):
         self.emit(f"pos += {st.size}")
         self.fmt, self.targets, self.run = [], [], []
 
-    def align(self, a: int) -> None:
-        if a <= 1:
-            return
-        pad = self.al.static_pad(a)
-        if pad is None:
-            self.flush()
-            self.emit(f"pos += ({ORIGIN} - pos) & {a - 1}")
-            self.al.aligned(a)
-        elif pad:
-            self.fmt.append(f"{pad}x")
-            self.al.advance(pad)
+    def pad_line(self, a: int) -> str:
+        """Code that skips ``pos`` to a multiple of ``a`` bytes at run time."""
+        return f"pos += ({ORIGIN} - pos) & {a - 1}"
 
     def take(self, code: str, path: str, size: int, count: int = 1) -> list[str]:
         """Add ``count`` items of the struct run; return the variables they land in."""
@@ -434,7 +447,7 @@ class _Decoder(_Gen):
             dt = self.const("DT", np.dtype("<" + code if size > 1 else code))
             self.emit(f"if {n}:")
             if size > 4:
-                self.emit(f"    pos += ({ORIGIN} - pos) & {size - 1}")
+                self.emit(f"    {self.pad_line(size)}")
             self.emit(f"    _check_count({n}, {size}, end, pos, {fd.sequence_bound})")
             if fd.type == "bool":
                 self.emit(f"    {v} = np.frombuffer(data, np.uint8, {n}, pos) != 0")
@@ -450,7 +463,7 @@ class _Decoder(_Gen):
         self.emit(f"{v} = []")
         self.emit(f"for _ in range({n}):")
         if fd.type == "string":
-            self.emit(f"    pos += ({ORIGIN} - pos) & 3")
+            self.emit(f"    {self.pad_line(4)}")
             self.emit(f"    e, pos = _dec_str(data, pos, end, {fd.string_bound})")
         else:
             self.emit(f"    e, pos = {self.sub(fd.type)}(data, pos, end)")
@@ -460,15 +473,15 @@ class _Decoder(_Gen):
 
     def sub(self, msgtype: str) -> str:
         """Name of a generated ``fn(data, pos, end) -> (msg, pos)`` at any alignment."""
-        key = ("dec", msgtype)
-        if key not in self.shared.subs:
-            fn = self.shared.subs[key] = self.name("dec_")
+        if msgtype not in self.shared.subs:
+            fn = self.shared.subs[msgtype] = self.name("dec_")
             sub = _Decoder(self.defs, self.classes, self.shared, _Align(1))
+            sub.top = False
             result = sub.message(msgtype, "")
             sub.flush()
             lines = [f"def {fn}(data, pos, end):", *sub.lines, f"    return {result}, pos"]
             _define(self.ns, msgtype, lines)
-        return self.shared.subs[key]
+        return self.shared.subs[msgtype]
 
     def build(self, msgtype: str) -> DecodeFn:
         self.indent = 2

@@ -58,12 +58,7 @@ _DECODERS: dict[Any, _cdrgen.DecodeFn] = {}
 def _encoder(cls: type) -> _cdrgen.EncodeFn:
     fn = _ENCODERS.get(cls)
     if fn is None:
-        msgtype = getattr(cls, "__msgtype__", None)
-        if MESSAGE_CLASSES.get(msgtype) is not cls:
-            raise TypeError(
-                f"cannot encode a {cls.__name__}: only the classes of schemas.messages are"
-                " wire messages"
-            )
+        msgtype = resolve_class(cls).__msgtype__
         fn = _cdrgen.make_encoder(msgtype, _defs(), MESSAGE_CLASSES, error=EncodeError)
         _ENCODERS[cls] = fn
     return fn
@@ -92,7 +87,9 @@ def resolve_class(cls_or_type_name: type | str) -> type:
         return cls
     if MESSAGE_CLASSES.get(getattr(cls_or_type_name, "__msgtype__", None)) is cls_or_type_name:
         return cls_or_type_name
-    raise TypeError(f"{cls_or_type_name!r} is not a message class of schemas.messages")
+    raise TypeError(
+        f"{cls_or_type_name!r} is not a wire message: only the classes of schemas.messages are"
+    )
 
 
 def encode(msg: Any) -> bytes:

@@ -53,11 +53,6 @@ _ROBOT_RE = re.compile(r"[a-z0-9_]+")
 _CHUNK_RE = re.compile(r"[A-Za-z0-9_.\-]+")
 
 
-def is_valid_robot_name(name: str) -> bool:
-    """Whether ``name`` can be a robot name (``[a-z0-9_]+``, not ``"world"``)."""
-    return isinstance(name, str) and _ROBOT_RE.fullmatch(name) is not None and name != WORLD
-
-
 def validate_robot_name(name: str) -> str:
     """Return ``name`` if it is a valid robot name, else raise ``ValueError`` saying why."""
     if not isinstance(name, str) or _ROBOT_RE.fullmatch(name) is None:
@@ -67,6 +62,15 @@ def validate_robot_name(name: str) -> str:
     if name == WORLD:
         raise ValueError("robot name 'world' is reserved for the run-wide keys; pick another")
     return name
+
+
+def is_valid_robot_name(name: str) -> bool:
+    """Whether ``name`` can be a robot name (``[a-z0-9_]+``, not ``"world"``)."""
+    try:
+        validate_robot_name(name)
+    except ValueError:
+        return False
+    return True
 
 
 def validate_prefix(prefix: str) -> str:
@@ -79,10 +83,14 @@ def validate_prefix(prefix: str) -> str:
     return prefix
 
 
-def robot_key(prefix: str, robot: str, topic: str) -> str:
-    """``<prefix>/<robot>/<topic>`` for one of ``ROBOT_TOPICS``."""
+def _check_robot_topic(topic: str) -> None:
     if topic not in ROBOT_TOPICS:
         raise ValueError(f"{topic!r} is not a robot topic; robot topics: {', '.join(ROBOT_TOPICS)}")
+
+
+def robot_key(prefix: str, robot: str, topic: str) -> str:
+    """``<prefix>/<robot>/<topic>`` for one of ``ROBOT_TOPICS``."""
+    _check_robot_topic(topic)
     return f"{validate_prefix(prefix)}/{validate_robot_name(robot)}/{topic}"
 
 
@@ -95,8 +103,7 @@ def world_key(prefix: str, topic: str) -> str:
 
 def all_robots_key(prefix: str, topic: str) -> str:
     """Key expression matching ``topic`` of every robot: ``<prefix>/*/<topic>``."""
-    if topic not in ROBOT_TOPICS:
-        raise ValueError(f"{topic!r} is not a robot topic; robot topics: {', '.join(ROBOT_TOPICS)}")
+    _check_robot_topic(topic)
     return f"{validate_prefix(prefix)}/*/{topic}"
 
 
