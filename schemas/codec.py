@@ -102,18 +102,23 @@ def encode(msg: Any) -> bytes:
 
 
 @overload
-def decode(cls_or_type_name: type[_T], data: bytes | bytearray | memoryview) -> _T: ...
+def decode(cls_or_type_name: type[_T], data: Any) -> _T: ...
 @overload
-def decode(cls_or_type_name: str, data: bytes | bytearray | memoryview) -> Any: ...
-def decode(cls_or_type_name: Any, data: bytes | bytearray | memoryview) -> Any:
+def decode(cls_or_type_name: str, data: Any) -> Any: ...
+def decode(cls_or_type_name: Any, data: Any) -> Any:
     """Decode CDR ``data`` (with its 4-byte header) as the given type.
+
+    ``data`` is bytes, bytearray, memoryview, or a ``zenoh.ZBytes`` payload.
 
     Raises ``DecodeError`` for malformed data, ``KeyError``/``TypeError`` for an
     unknown type or data that is not bytes-like.
     """
     fn = _DECODERS.get(cls_or_type_name) or _decoder(cls_or_type_name)
     if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise TypeError(f"decode needs bytes, got {type(data).__name__}")
+        to_bytes = getattr(data, "to_bytes", None)  # a zenoh.ZBytes payload
+        if to_bytes is None or isinstance(data, int):
+            raise TypeError(f"decode needs bytes, got {type(data).__name__}")
+        data = to_bytes()
     if len(data) < 4 or data[:2] != CDR_LE_HEADER[:2]:
         name = resolve_class(cls_or_type_name).__msgtype__
         raise DecodeError(name, "", 0, _header_problem(bytes(data[:4])))

@@ -6,6 +6,7 @@ import struct
 
 import numpy as np
 import pytest
+import zenoh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -67,6 +68,18 @@ def test_decode_accepts_bytearray_and_memoryview() -> None:
     wire = encode(msg)
     assert decode(m.Header, bytearray(wire)) == msg
     assert decode(m.Header, memoryview(wire)) == msg
+
+
+def test_decode_accepts_a_zenoh_payload() -> None:
+    msg = m.Header(m.Time(1, 2), "robot_1")
+    assert decode(m.Header, zenoh.ZBytes(encode(msg))) == msg
+
+
+def test_decode_of_a_str_is_a_type_error() -> None:
+    with pytest.raises(TypeError, match="bytes"):
+        decode(m.Header, "\x00\x01\x00\x00")
+    with pytest.raises(TypeError, match="bytes"):
+        decode(m.Header, 0x01000000)
 
 
 def test_trailing_bytes_are_ignored() -> None:
