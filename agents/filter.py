@@ -125,6 +125,14 @@ class SafetyFilter:
         self.max_range = float(max_range)
         self._table = RayTable(rays)
         self._qp = CbfQp(bound=params.input_bound, backend=qp_backend)
+        self._gp = gp.LidarSafety(
+            rays,
+            min_distance=params.min_sample_distance,
+            length_scale=params.gp_length_scale,
+            sigma_f=params.gp_sigma_f,
+            sigma_y=params.gp_sigma_y,
+            robot_radius=params.robot_radius,
+        )
         self._b = params.b
         self.reset()
 
@@ -227,25 +235,11 @@ class SafetyFilter:
             status = "no_obstacle"
         else:
             rel = self._table.offsets(reading, sth)
-            d2 = gp.pairwise_sq_distances(rel)
-            kept = gp.thin_indices(d2, p.min_sample_distance)
-            beta = gp.fit_weights(
-                d2[np.ix_(kept, kept)],
-                length_scale=p.gp_length_scale,
-                sigma_f=p.gp_sigma_f,
-                sigma_y=p.gp_sigma_y,
-            )
-            rel_kept = rel[kept]
-            h, ghx, ghy = gp.value_and_grad(
-                rel_kept,
-                beta,
-                lx - sx,
-                ly - sy,
-                length_scale=p.gp_length_scale,
-                sigma_f=p.gp_sigma_f,
-                robot_radius=p.robot_radius,
-            )
-            points = rel_kept + (sx, sy)
+            local = self._gp(rel, reading.ranges * reading.ranges, lx - sx, ly - sy)
+            h = local.h
+            ghx, ghy = local.grad
+            points = rel.take(local.kept, axis=0)
+            points += (sx, sy)
 
             dist = math.hypot(px - gxg, py - gyg)
             state = self.hold_state

@@ -16,6 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+try:  # the gufunc behind np.linalg.solve, without its ~3 us of Python-level checks
+    from numpy.linalg._umath_linalg import solve1 as _solve1
+except ImportError:  # pragma: no cover - other NumPy layouts
+    _solve1 = None
+
 #: GP training target of every kept point, about the prior mean 1 (label -1).
 TARGET = -2.0
 
@@ -207,3 +212,128 @@ def value_and_grad(
     gx = s2 * inv * float(wk @ dx)
     gy = s2 * inv * float(wk @ dy)
     return h, gx, gy
+
+
+@dataclass(frozen=True)
+class LocalSafety:
+    """h and grad h at one query point, with the GP behind it (from :func:`safety_at`).
+
+    Attributes:
+        kept: (N,) indices of the kept input points, increasing.
+        beta: (N,) GP weights.
+        h: safety value at the query point.
+        grad: (gx, gy), grad h at the query point (per m).
+    """
+
+    kept: np.ndarray
+    beta: np.ndarray
+    h: float
+    grad: tuple[float, float]
+
+
+class LidarSafety:
+    """Thinning, GP fit and h / grad h at one query point, fused for speed.
+
+    The same numbers as :func:`thin_indices`, :func:`fit_weights` and
+    :func:`value_and_grad` in sequence (to rounding). Every squared distance comes
+    from one matrix product ``[p, |p|^2, 1] [-2p, 1, |p|^2]^T`` with the query point
+    riding along as an extra point, so its kernel vector comes out of the same
+    exponential as the training matrix. Buffers are allocated once, for up to
+    ``capacity`` points; calling the object does not change what it computes next.
+
+    Args:
+        capacity: most points per call (e.g. the number of LiDAR rays).
+        min_distance: d_min (m) of the thinning.
+        length_scale, sigma_f, sigma_y, robot_radius: the GP (see module docstring).
+    """
+
+    def __init__(
+        self,
+        capacity: int,
+        *,
+        min_distance: float,
+        length_scale: float,
+        sigma_f: float = 1.0,
+        sigma_y: float = 0.01,
+        robot_radius: float = 0.1,
+    ) -> None:
+        self.capacity = int(capacity)
+        rows = (self.capacity + 8) & ~7
+        self._left = np.zeros((rows, 4))  # rows [x, y, |p|^2, 1]
+        self._left[:, 3] = 1.0
+        self._right = np.zeros((rows, 4))  # rows [-2x, -2y, 1, |p|^2]
+        self._right[:, 2] = 1.0
+        self._d2 = np.zeros(rows * rows)
+        self._near = np.zeros(rows * rows, dtype=bool)
+        self._target = np.full(self.capacity, TARGET)
+        self._near_sq = min_distance * min_distance
+        self._scale = -0.5 / (length_scale * length_scale)
+        self._inv_l2 = 1.0 / (length_scale * length_scale)
+        self._s2 = sigma_f * sigma_f
+        self._noise = sigma_y * sigma_y
+        self._offset = 1.0 - robot_radius
+
+    def __call__(
+        self, points: np.ndarray, sq_norms: np.ndarray, qx: float, qy: float
+    ) -> LocalSafety:
+        """Evaluate at the query point (qx, qy).
+
+        Args:
+            points: (M, 2) detected points (m), relative to a nearby origin
+                (|p| <~ 1 m), in thinning order (ray order); M <= capacity.
+            sq_norms: (M,) their squared norms |p|^2 (m^2), e.g. range^2.
+            qx, qy: the query point (m), relative to the same origin.
+        Returns:
+            A :class:`LocalSafety`; with M == 0: nothing kept, h = 1, grad = (0, 0).
+        """
+        m = points.shape[0]
+        if m == 0:
+            return LocalSafety(np.zeros(0, dtype=np.intp), np.zeros(0), 1.0, (0.0, 0.0))
+        if m > self.capacity:
+            raise ValueError(f"{m} points exceed the capacity {self.capacity} of this LidarSafety")
+        mp = (m + 8) & ~7  # the M points, the query, padding to whole bytes per row
+        left = self._left[:mp]
+        right = self._right[:mp]
+        left[:m, :2] = points
+        left[:m, 2] = sq_norms
+        np.multiply(points, -2.0, out=right[:m, :2])
+        right[:m, 3] = sq_norms
+        qq = qx * qx + qy * qy
+        left[m, :3] = (qx, qy, qq)
+        right[m] = (-2.0 * qx, -2.0 * qy, 1.0, qq)
+        d2 = self._d2[: mp * mp].reshape(mp, mp)
+        np.matmul(left, right.T, out=d2)
+        near = self._near[: mp * mp]
+        np.less_equal(self._d2[: mp * mp], self._near_sq, out=near)
+        bits = np.packbits(near, bitorder="little").tobytes()
+        row_bytes = mp >> 3
+        alive = (1 << m) - 1
+        kept: list[int] = []
+        from_bytes = int.from_bytes
+        while alive:
+            i = (alive & -alive).bit_length() - 1
+            kept.append(i)
+            start = i * row_bytes
+            alive &= ~from_bytes(bits[start : start + row_bytes], "little")
+            alive &= ~(1 << i)
+        n = len(kept)
+        kept.append(m)
+        ext = np.array(kept)
+        k = d2.take(ext[:, None] * mp + ext)
+        k *= self._scale
+        np.exp(k, out=k)
+        if self._s2 != 1.0:
+            k *= self._s2
+        k.ravel()[: n * (n + 2) : n + 2] += self._noise  # diagonal of the training block
+        beta = _solve(k[:n, :n], self._target[:n])
+        w = k[n, :n] * beta
+        # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
+        sx, sy, _, sw = (w @ left.take(ext[:n], axis=0)).tolist()
+        il = self._inv_l2 * self._s2
+        return LocalSafety(
+            ext[:n], beta, self._s2 * sw + self._offset, ((sx - qx * sw) * il, (sy - qy * sw) * il)
+        )
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return _solve1(a, b) if _solve1 is not None else np.linalg.solve(a, b)

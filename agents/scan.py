@@ -44,12 +44,15 @@ _EMPTY_F = np.zeros(0)
 
 def read_scan(ranges: object, *, rays: int, max_range: float) -> ScanReading:
     """Interpret raw ranges (any array-like) following the rules of this module."""
-    try:
-        r = np.asarray(ranges, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        return ScanReading(
-            False, _EMPTY_I, _EMPTY_F, 0, f"bad scan: ranges are not numbers ({exc})"
-        )
+    if isinstance(ranges, np.ndarray) and ranges.dtype.kind == "f":
+        r = ranges
+    else:
+        try:
+            r = np.asarray(ranges, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            return ScanReading(
+                False, _EMPTY_I, _EMPTY_F, 0, f"bad scan: ranges are not numbers ({exc})"
+            )
     if r.shape != (rays,):
         return ScanReading(
             False,
@@ -58,21 +61,26 @@ def read_scan(ranges: object, *, rays: int, max_range: float) -> ScanReading:
             0,
             f"bad scan: expected {rays} ranges in a 1-D array, got shape {r.shape}",
         )
-    with np.errstate(invalid="ignore"):
-        hit = r < max_range  # False for NaN and +inf
-        neg = r < 0.0
-    n_invalid = int(np.count_nonzero(neg))
-    if n_invalid:
+    idx = (r < max_range).nonzero()[0]  # NaN and +inf compare False: no return
+    hits = r[idx]
+    if len(hits) and _min(hits) < 0.0:  # negative ranges are among the hits
+        valid = hits >= 0.0
+        n_invalid = len(hits) - int(np.count_nonzero(valid))
         if n_invalid == rays:
             return ScanReading(
                 False, _EMPTY_I, _EMPTY_F, n_invalid, "bad scan: every range is negative"
             )
-        hit &= ~neg
-        reason = f"{n_invalid} negative range(s) ignored"
-    else:
-        reason = ""
-    idx = np.flatnonzero(hit)
-    return ScanReading(True, idx, r[idx], n_invalid, reason)
+        return ScanReading(
+            True,
+            idx[valid],
+            hits[valid].astype(np.float64),
+            n_invalid,
+            f"{n_invalid} negative range(s) ignored",
+        )
+    return ScanReading(True, idx, hits.astype(np.float64), 0, "")
+
+
+_min = np.minimum.reduce
 
 
 class RayTable:
@@ -83,16 +91,11 @@ class RayTable:
             raise ValueError(f"rays must be a positive integer, got {rays!r}")
         self.rays = rays
         angles = np.arange(rays) * (2.0 * math.pi / rays)
-        self.cos = np.cos(angles)
-        self.sin = np.sin(angles)
+        self.unit = np.exp(1j * angles)  # cos + i sin of each ray's angle offset
 
     def offsets(self, reading: ScanReading, scan_theta: float) -> np.ndarray:
         """(M, 2) return points relative to the scan origin (m), world orientation."""
-        c, s = math.cos(scan_theta), math.sin(scan_theta)
-        ca = self.cos[reading.rays]
-        sa = self.sin[reading.rays]
-        out = np.empty((len(reading.rays), 2))
-        # cos(theta + phi) and sin(theta + phi), times the range
-        np.multiply(c * ca - s * sa, reading.ranges, out=out[:, 0])
-        np.multiply(s * ca + c * sa, reading.ranges, out=out[:, 1])
-        return out
+        z = self.unit[reading.rays] * (
+            reading.ranges * complex(math.cos(scan_theta), math.sin(scan_theta))
+        )
+        return z.view(np.float64).reshape(-1, 2)
