@@ -41,6 +41,7 @@ class Unencodable(Exception):  # noqa: N818 - internal signal, turned into Encod
 
 
 _ZEROS = bytes(8)
+_U32 = struct.Struct("<I")
 
 
 def _enc_str(value: Any, bound: int | None = None) -> bytes:
@@ -108,9 +109,6 @@ def _check_count(n: int, item_size: int, end: int, pos: int, bound: int | None) 
             f"sequence of {n} elements needs at least {n * item_size} bytes,"
             f" only {end - pos} are left"
         )
-
-
-_U32 = struct.Struct("<I")
 
 
 class _Align:
