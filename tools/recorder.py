@@ -258,7 +258,7 @@ class LogWriter:
         self._file = open(self.path, "wb")
         self._writer = Writer(
             self._file,
-            chunk_size=chunk_size,
+            chunk_size=1 << 62,  # chunks are closed here, before they would outgrow chunk_size
             compression={
                 "zstd": CompressionType.ZSTD,
                 "lz4": CompressionType.LZ4,
@@ -271,6 +271,8 @@ class LogWriter:
         self._tf_channel: int | None = None
         self._tf_failures = 0
         self.unrecognised: dict[str, int] = {}
+        self.chunk_size = chunk_size
+        self._chunk_bytes = 0  # bytes of records in the open chunk (exact, as MCAP counts)
         self._unflushed = 0
         self._last_flush = time.monotonic_ns()
         self._closed = False
@@ -285,7 +287,9 @@ class LogWriter:
         schema_id = self._schemas.get(type_name)
         if schema_id is None:
             text = self._definition(type_name)
-            schema_id = self._writer.register_schema(type_name, "ros2msg", text.encode())
+            data = text.encode()
+            self._reserve(9 + 2 + 4 + len(type_name.encode()) + 4 + 7 + 4 + len(data))
+            schema_id = self._writer.register_schema(type_name, "ros2msg", data)
             self._schemas[type_name] = schema_id
         return schema_id
 
@@ -302,9 +306,7 @@ class LogWriter:
             self._channels[key] = None
             return None
         schema_id = self._schema_id(type_name)
-        channel_id = self._writer.register_channel(
-            key, "cdr", schema_id, {"robot": robot, "topic": topic}
-        )
+        channel_id = self._register_channel(key, schema_id, {"robot": robot, "topic": topic})
         channel = _Channel(
             channel_id, is_stamped(definition), robot, type_name, TopicStats(key, type_name)
         )
@@ -330,8 +332,7 @@ class LogWriter:
         stats = channel.stats
         stats.count(seq, len(payload), log_time)
         sequence = (seq if seq is not None else stats.received) & 0xFFFFFFFF
-        self._writer.add_message(channel.id, log_time, payload, publish_time, sequence)
-        self._unflushed += 1
+        self._add_message(channel.id, log_time, payload, publish_time, sequence)
         if channel.type_name == TF_TYPE:
             self.derive_tf = False  # the wire carries transforms itself: do not duplicate them
         elif self.derive_tf and channel.type_name == POSE_TYPE:
@@ -348,10 +349,29 @@ class LogWriter:
                 print(f"recorder: no transform from {channel.stats.key}: {exc}", file=sys.stderr)
             return
         if self._tf_channel is None:
-            self._tf_channel = self._writer.register_channel(
-                TF_TOPIC, "cdr", self._schema_id(TF_TYPE), {"derived": "true"}
+            self._tf_channel = self._register_channel(
+                TF_TOPIC, self._schema_id(TF_TYPE), {"derived": "true"}
             )
-        self._writer.add_message(self._tf_channel, log_time, data, stamp, 0)
+        self._add_message(self._tf_channel, log_time, data, stamp, 0)
+
+    def _reserve(self, nbytes: int) -> None:
+        """Close the open chunk first if ``nbytes`` more would make it exceed chunk_size."""
+        if self._chunk_bytes + nbytes > self.chunk_size and self._unflushed:
+            self.flush()
+        self._chunk_bytes += nbytes
+
+    def _register_channel(self, topic: str, schema_id: int, metadata: dict[str, str]) -> int:
+        size = 9 + 2 + 2 + 4 + len(topic.encode()) + 4 + 3 + 4
+        size += sum(8 + len(k.encode()) + len(v.encode()) for k, v in metadata.items())
+        self._reserve(size)
+        return self._writer.register_channel(topic, "cdr", schema_id, metadata)
+
+    def _add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int
+    ) -> None:
+        self._reserve(9 + 22 + len(data))
+        self._writer.add_message(channel_id, log_time, data, publish_time, sequence)
+        self._unflushed += 1
 
     def maybe_flush(self, now_ns: int | None = None) -> None:
         """Flush if messages are pending and the last flush is older than flush_interval."""
@@ -364,6 +384,8 @@ class LogWriter:
     def flush(self) -> None:
         """Close the open chunk and hand everything written so far to the OS."""
         self._writer.flush()
+        if self._unflushed:
+            self._chunk_bytes = 0  # the chunk was closed (a chunk without messages is kept)
         self._unflushed = 0
         self._last_flush = time.monotonic_ns()
 
