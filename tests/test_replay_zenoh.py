@@ -128,3 +128,16 @@ def test_replay_refuses_a_speed_that_is_not_positive(tmp_path):
     _log(path, steps=1)
     with pytest.raises(ValueError, match="speed"):
         replay(str(path), object(), speed=0.0)
+
+
+def test_replay_command_publishes_the_log_to_the_given_router(router, tmp_path, capsys):
+    from tools.cli import main as cli
+
+    path = tmp_path / "run.mcap"
+    rows = _log(path)
+    with client(router) as sub:
+        got = _subscribe(sub, "zencbf/**")
+        settle()
+        assert cli(["replay", str(path), "--connect", router, "--speed", "100"]) == 0
+        assert wait_for(lambda: len(got) >= len(rows))
+    assert f"done: {len(rows)} samples" in capsys.readouterr().out

@@ -25,7 +25,7 @@ import zenoh
 
 from tools.mcap_read import LogReader, McapLogError
 from tools.recorder import METADATA_NAME
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from tools.zenoh_conf import DEFAULT_ENDPOINT, config_from_args
 
 _SEQ = struct.Struct("<Q")
 
@@ -131,10 +131,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="P",
         help="prefix the log was recorded under (default: from the log's metadata)",
     )
-    add_zenoh_arguments(parser)
-    # --prefix of add_zenoh_arguments defaults to "zencbf"; replay keeps the recorded prefix
-    # unless one is given, so the default is resolved in main.
-    parser.set_defaults(prefix=None)
+    group = parser.add_argument_group("zenoh")
+    group.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"router endpoint to connect to (repeatable; default {DEFAULT_ENDPOINT})",
+    )
+    group.add_argument("--zenoh-config", metavar="FILE.json5", help="a standard Zenoh config file")
+    group.add_argument(
+        "--prefix",
+        metavar="P",
+        help="publish under this key prefix instead of the recorded one",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -169,4 +178,3 @@ def main(args: argparse.Namespace) -> int:
         flush=True,
     )
     return 0
-
