@@ -44,9 +44,10 @@ def thin_indices(sq_dist: np.ndarray, min_distance: float) -> list[int]:
     """Greedy thinning in row order: indices of the points kept.
 
     A point is kept iff it is farther than ``min_distance`` (m) from every point
-    kept before it. Equivalent form used here: keep the first remaining point,
-    drop every remaining point within ``min_distance`` of it, repeat; so the
-    work is one pass per *kept* point, on bit masks.
+    kept before it (a pair within ~1e-15 m of exactly ``min_distance`` goes either
+    way: distances come from the Gram identity). Equivalent form used here: keep
+    the first remaining point, drop every remaining point within ``min_distance``
+    of it, repeat; so the work is one pass per *kept* point, on bit masks.
 
     Args:
         sq_dist: (M, M) squared distances (m^2), e.g. from :func:`pairwise_sq_distances`.

@@ -177,9 +177,6 @@ class CbfQp:
         self.backend = backend
         b = self.bound
         self._box = [(1.0, 0.0, -b), (-1.0, 0.0, -b), (0.0, 1.0, -b), (0.0, -1.0, -b)]
-        # variables (ux, uy, s); rows: 0 CBF, 1 circulation, 2 ux, 3 uy, 4 s
-        p = _csc((3, 3), [2.0, 2.0, 2.0], [0, 1, 2], [0, 1, 2, 3])
-        a = _csc((5, 3), [1.0] * 7, [0, 1, 2, 0, 1, 3, 4], [0, 3, 6, 7])
         settings = _osqp.OSQPSettings()
         _osqp.osqp_set_default_settings(settings)
         settings.verbose = False
@@ -189,17 +186,24 @@ class CbfQp:
         settings.polishing = True
         settings.warm_starting = True
         settings.max_iter = max_iter
+        self._settings = settings
         self._q = np.zeros(3)
-        self._l = np.array([-_INF, -_INF, -b, -b, 1.0])
+        self._l_initial = np.array([-_INF, -_INF, -b, -b, 1.0])
+        self._l = self._l_initial.copy()
         self._u = np.array([_INF, _INF, b, b, _INF])
         self._ax = np.ones(7)
-        self._solver = _osqp.OSQPSolver(p, self._q, a, self._l, self._u, 5, 3, settings)
         self._zero_y = np.zeros(5)
         self.reset()
 
     def reset(self) -> None:
-        """Forget the warm start (next solve starts from u = 0)."""
-        self._warm(0.0, 0.0)
+        """Back to the state after construction: a fresh OSQP workspace (no warm start,
+        initial rho), so the same problems give bit-identical answers again."""
+        # variables (ux, uy, s); rows: 0 CBF, 1 circulation, 2 ux, 3 uy, 4 s
+        p = _csc((3, 3), [2.0, 2.0, 2.0], [0, 1, 2], [0, 1, 2, 3])
+        a = _csc((5, 3), [1.0] * 7, [0, 1, 2, 0, 1, 3, 4], [0, 3, 6, 7])
+        self._solver = _osqp.OSQPSolver(
+            p, np.zeros(3), a, self._l_initial, self._u, 5, 3, self._settings
+        )
 
     def _warm(self, ux: float, uy: float) -> None:
         self._solver.warm_start(np.array([ux, uy, 1.0]), self._zero_y)
