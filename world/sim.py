@@ -233,7 +233,7 @@ class Sim:
         self._space.step(half)
         self._space.step(half)
         self.tick += 1
-        self.time = self.tick * self.scenario.dt
+        self.time = round(self.tick * self.scenario.dt, 12)  # 13.04, not 13.040000000000001
         events = self._pending
         for k, e in enumerate(events):  # stamp with the time after the step
             events[k] = Event(e.kind, e.robot, e.other, e.position, self.time)
