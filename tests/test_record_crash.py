@@ -11,10 +11,11 @@ from pathlib import Path
 import pytest
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
-from test_record_support import SEQ, client, running_router
+from test_record_support import client, running_router
 
 from schemas import codec
 from schemas.keys import pose_msg
+from tools.recorder import seq_attachment
 
 KEY = "zencbf/tb0/pose"
 
@@ -45,7 +46,9 @@ def _publish_poses(session, seconds: float, period: float = 0.01) -> list[float]
     t0 = time.monotonic()
     i = 0
     while time.monotonic() - t0 < seconds:
-        publisher.put(codec.encode(pose_msg(i * period, "world", 0, 0, 0)), attachment=SEQ.pack(i))
+        publisher.put(
+            codec.encode(pose_msg(i * period, "world", 0, 0, 0)), attachment=seq_attachment(i)
+        )
         sent.append(time.monotonic())
         i += 1
         time.sleep(period)

@@ -1,25 +1,16 @@
 """Shared helpers of the record/replay/plot tests: a loopback Zenoh router, sessions, and
-publishing a synthetic run through a real publisher (no tests in this module)."""
+publishing through a real publisher (no tests in this module)."""
 
 from __future__ import annotations
 
-import socket
-import struct
 import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 import zenoh
 
+from tools.bench_record import free_port, publish_sequenced
 from tools.zenoh_conf import make_config
-
-SEQ = struct.Struct("<Q")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextmanager
@@ -37,22 +28,11 @@ def client(endpoint: str) -> Iterator[zenoh.Session]:
 
 
 def publish(
-    session: zenoh.Session, messages: Iterable[tuple[str, bytes]], *, period: float = 0.0
+    session: zenoh.Session, messages: Iterable[tuple[str, bytes]]
 ) -> list[tuple[str, bytes]]:
     """Publish (key, payload) pairs with per-key sequence attachments; return what was sent."""
-    block = zenoh.CongestionControl.BLOCK
-    publishers: dict[str, zenoh.Publisher] = {}
-    counters: dict[str, int] = {}
-    sent = []
-    for key, payload in messages:
-        if key not in publishers:
-            publishers[key] = session.declare_publisher(key, congestion_control=block)
-            counters[key] = 0
-        publishers[key].put(payload, attachment=SEQ.pack(counters[key]))
-        counters[key] += 1
-        sent.append((key, payload))
-        if period:
-            time.sleep(period)
+    sent = list(messages)
+    publish_sequenced(session, sent)
     return sent
 
 

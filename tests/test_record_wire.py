@@ -7,13 +7,19 @@ import struct
 import time
 
 import pytest
-from test_record_support import SEQ, client, publish, running_router, settle
+from test_record_support import client, publish, running_router, settle
 
 from schemas import codec
 from schemas.keys import pose_msg
 from tools.bench_record import synthetic_run
 from tools.mcap_read import LogReader
-from tools.recorder import METADATA_NAME, STATS_METADATA_NAME, TF_TOPIC, Recorder
+from tools.recorder import (
+    METADATA_NAME,
+    STATS_METADATA_NAME,
+    TF_TOPIC,
+    Recorder,
+    seq_attachment,
+)
 
 
 @pytest.fixture
@@ -77,7 +83,7 @@ def test_gaps_in_publisher_sequence_numbers_are_counted_per_key(router, tmp_path
             settle()
             publisher = pub.declare_publisher("zencbf/tb0/pose")
             for seq in [0, 1, 2, 5, 6, 9]:
-                publisher.put(payload, attachment=SEQ.pack(seq))
+                publisher.put(payload, attachment=seq_attachment(seq))
             time.sleep(0.3)
             rec.sync()
             stats = rec.stats()["zencbf/tb0/pose"]

@@ -7,10 +7,10 @@ import threading
 from pathlib import Path
 
 import pytest
-from test_record_support import SEQ, client, running_router, settle, wait_for
+from test_record_support import client, running_router, settle, wait_for
 
 from tools.bench_record import synthetic_run
-from tools.recorder import TF_TOPIC, LogWriter
+from tools.recorder import TF_TOPIC, LogWriter, seq_from_attachment
 from tools.replay import remap_key, replay
 
 STEP_NS = 20_000_000
@@ -31,6 +31,20 @@ def _log(path: Path, *, prefix: str = "zencbf", steps: int = 5) -> list[tuple[st
             writer.write(key, payload, log_time=t, seq=i)
             rows.append((key, payload, t))
     return rows
+
+
+class _NoNetwork:
+    """A stand-in session whose publishers send nowhere."""
+
+    class _Publisher:
+        def put(self, payload, *, attachment=None) -> None:
+            pass
+
+        def undeclare(self) -> None:
+            pass
+
+    def declare_publisher(self, key: str) -> _Publisher:
+        return self._Publisher()
 
 
 def _subscribe(session, key_expr: str) -> list[tuple[str, bytes, bytes | None]]:
@@ -66,7 +80,7 @@ def test_replay_attaches_the_recorded_sequence_numbers(router, tmp_path):
         settle()
         replay(str(path), pub, speed=math.inf)
         assert wait_for(lambda: len(got) >= len(rows))
-    assert [SEQ.unpack(a)[0] for _k, _d, a in got] == list(range(len(rows)))
+    assert [seq_from_attachment(a) for _k, _d, a in got] == list(range(len(rows)))
 
 
 def test_replay_moves_keys_to_another_prefix(router, tmp_path):
@@ -87,12 +101,8 @@ def test_replay_leaves_out_the_derived_tf_channel(tmp_path):
     _log(path)
     published: list[str] = []
 
-    class FakeSession:
-        def declare_publisher(self, key):
-            return type("P", (), {"put": lambda *a, **k: None, "undeclare": lambda s: None})()
-
     result = replay(
-        str(path), FakeSession(), speed=math.inf, on_publish=lambda k, d: published.append(k)
+        str(path), _NoNetwork(), speed=math.inf, on_publish=lambda k, d: published.append(k)
     )
     assert TF_TOPIC in result.skipped_topics
     assert all(not k.startswith("/") for k in published)
@@ -108,11 +118,7 @@ def test_replay_waits_the_recorded_spacing_divided_by_the_speed(tmp_path):
         waits.append(dt)
         clock[0] += dt
 
-    class FakeSession:
-        def declare_publisher(self, key):
-            return type("P", (), {"put": lambda *a, **k: None, "undeclare": lambda s: None})()
-
-    replay(str(path), FakeSession(), speed=4.0, sleep=sleep, monotonic=lambda: clock[0])
+    replay(str(path), _NoNetwork(), speed=4.0, sleep=sleep, monotonic=lambda: clock[0])
     assert len(waits) == len(rows) - 1
     assert waits == pytest.approx([STEP_NS / 1e9 / 4.0] * (len(rows) - 1))
 

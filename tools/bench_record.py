@@ -18,17 +18,16 @@ import argparse
 import math
 import os
 import socket
-import struct
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
+from typing import Any
 
 import numpy as np
 
-from tools.recorder import LogWriter, Recorder
+from tools.recorder import LogWriter, Recorder, seq_attachment
 
 TARGET_RATE = 20_000
-_SEQ = struct.Struct("<Q")
 
 #: the nonconvex trap of ALGORITHM.md section 6 (closed polygon, m)
 TRAP = [
@@ -139,10 +138,32 @@ def bench_writer(traffic: list[tuple[str, bytes]], path: str) -> float:
     return len(traffic) / (time.perf_counter() - t0)
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free right now."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> None:
+    """Publish (key, payload) pairs, each with its key's sequence number 0, 1, ... attached.
+
+    Publishers block rather than drop (CongestionControl.BLOCK): the point is to measure
+    and test what the recorder sustains, not what a congested publisher throws away.
+    """
+    import zenoh
+
+    block = zenoh.CongestionControl.BLOCK
+    publishers: dict[str, Any] = {}
+    counters: dict[str, int] = {}
+    for key, payload in messages:
+        if key not in publishers:
+            publishers[key] = session.declare_publisher(key, congestion_control=block)
+            counters[key] = 0
+        publishers[key].put(payload, attachment=seq_attachment(counters[key]))
+        counters[key] += 1
+    for publisher in publishers.values():
+        publisher.undeclare()
 
 
 def bench_zenoh(traffic: list[tuple[str, bytes]], path: str) -> tuple[float, int]:
@@ -151,7 +172,7 @@ def bench_zenoh(traffic: list[tuple[str, bytes]], path: str) -> tuple[float, int
 
     from tools.zenoh_conf import make_config
 
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     with (
         zenoh.open(make_config(mode="router", listen=[endpoint])) as _router,
         zenoh.open(make_config(connect=[endpoint])) as pub_session,
@@ -159,16 +180,8 @@ def bench_zenoh(traffic: list[tuple[str, bytes]], path: str) -> tuple[float, int
     ):
         rec = Recorder(path, session=rec_session)
         time.sleep(0.5)  # let the subscription reach the router
-        # BLOCK: measure what the recorder sustains, not what the publisher drops
-        block = zenoh.CongestionControl.BLOCK
-        publishers = {
-            key: pub_session.declare_publisher(key, congestion_control=block) for key, _ in traffic
-        }
-        counters = dict.fromkeys(publishers, 0)
         t0 = time.perf_counter()
-        for key, payload in traffic:
-            publishers[key].put(payload, attachment=_SEQ.pack(counters[key]))
-            counters[key] += 1
+        publish_sequenced(pub_session, traffic)
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
             rec.sync()

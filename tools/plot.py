@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import METADATA_NAME
+from tools.recorder import METADATA_NAME, recorded_prefix
 
 POSE = "geometry_msgs/msg/PoseStamped"
 SCAN = "sensor_msgs/msg/LaserScan"
@@ -72,21 +72,6 @@ class RunLog:
     robot_radius: float | None = None
     undecodable: int = 0
     problems: list[str] = field(default_factory=list)
-
-
-def _split_key(prefix: str, topic: str) -> tuple[str, str] | None:
-    try:
-        from schemas.keys import parse_key
-
-        return parse_key(prefix, topic)
-    except ImportError:
-        pass
-    except Exception:
-        return None
-    if not topic.startswith(prefix + "/"):
-        return None
-    owner, _, name = topic[len(prefix) + 1 :].rpartition("/")
-    return (owner, name) if owner else None
 
 
 def _stamp_s(header: Any) -> float:
@@ -142,6 +127,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     ValueError if it holds no zencbf messages at all (a foreign MCAP).
     """
     from schemas import codec
+    from schemas.keys import parse_key
 
     reader = LogReader(path)
     rows: dict[str, dict[str, list[list[float]]]] = {}
@@ -154,15 +140,13 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     for topic, schema_name, _log_time, _pub, data in reader.messages():
         topics_seen.add(topic)
         if prefix is None:
-            prefix = reader.metadata.get(METADATA_NAME, {}).get("prefix")
-            if prefix is None:
-                prefix = topic.split("/", 1)[0]
+            prefix = recorded_prefix(reader.metadata, topic)
         if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT):
             continue
-        parts = _split_key(prefix, topic)
-        if parts is None:
+        try:
+            owner, _topic = parse_key(prefix, topic)
+        except ValueError:
             continue
-        owner = parts[0]
         try:
             msg = codec.decode(schema_name, data)
         except Exception:

@@ -425,6 +425,18 @@ class LogWriter:
 # -- the Zenoh recorder --------------------------------------------------------------------
 
 
+def seq_attachment(seq: int) -> bytes:
+    """The attachment carrying publisher sequence number ``seq`` (8-byte LE uint64)."""
+    return _SEQ.pack(seq)
+
+
+def recorded_prefix(metadata: Mapping[str, Mapping[str, str]], first_topic: str) -> str:
+    """The key prefix a log was recorded under: from its :data:`METADATA_NAME` record, else
+    the first segment of its first topic (logs not written by this recorder)."""
+    prefix = metadata.get(METADATA_NAME, {}).get("prefix")
+    return prefix if prefix is not None else first_topic.lstrip("/").split("/", 1)[0]
+
+
 def seq_from_attachment(attachment: bytes | None) -> int | None:
     """The publisher sequence number of an 8-byte little-endian uint64 attachment."""
     if attachment is None or len(attachment) != _SEQ.size:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import struct
 import sys
 import threading
 import time
@@ -24,10 +23,8 @@ from typing import Any
 import zenoh
 
 from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import METADATA_NAME
+from tools.recorder import recorded_prefix, seq_attachment
 from tools.zenoh_conf import DEFAULT_ENDPOINT, config_from_args
-
-_SEQ = struct.Struct("<Q")
 
 
 @dataclass
@@ -87,9 +84,7 @@ def replay(
             result.interrupted = True
             break
         if src is None:
-            src = reader.metadata.get(METADATA_NAME, {}).get("prefix")
-            if src is None:
-                src = channel.topic.lstrip("/").split("/", 1)[0]
+            src = recorded_prefix(reader.metadata, channel.topic)
         key = None
         if channel.metadata.get("derived") != "true":
             key = remap_key(channel.topic, src, prefix)
@@ -110,7 +105,7 @@ def replay(
         publisher = publishers.get(key)
         if publisher is None:
             publisher = publishers[key] = session.declare_publisher(key)
-        publisher.put(msg.data, attachment=_SEQ.pack(msg.sequence))
+        publisher.put(msg.data, attachment=seq_attachment(msg.sequence))
         result.published[key] = result.published.get(key, 0) + 1
         if on_publish is not None:
             on_publish(key, msg.data)
