@@ -128,3 +128,52 @@ def test_scans_of_the_published_nonconvex_run_are_reproduced_exactly():
         circles=NO_CIRCLES,
     )
     assert np.abs(mine - ref["ranges"]).max() <= 1e-6
+
+
+def reference_range(origin, angle, segments, circles, max_range):
+    """One ray, the slow obvious way: every segment and circle, in plain Python."""
+    ox, oy = origin
+    dx, dy = math.cos(angle), math.sin(angle)
+    best = max_range
+    for ax, ay, bx, by in segments:
+        ex, ey = bx - ax, by - ay
+        denom = dx * ey - dy * ex
+        if denom == 0:
+            continue
+        wx, wy = ax - ox, ay - oy
+        t, u = (wx * ey - wy * ex) / denom, (wx * dy - wy * dx) / denom
+        if t >= 0 and 0 <= u <= 1:
+            best = min(best, t)
+    for cx, cy, r in circles:
+        wx, wy = cx - ox, cy - oy
+        b, q = wx * dx + wy * dy, wx * wx + wy * wy - r * r
+        if b * b - q >= 0:
+            t = b - math.sqrt(b * b - q) if q > 0 else b + math.sqrt(b * b - q)
+            if t >= 0:
+                best = min(best, t)
+    return best
+
+
+def test_random_scenes_agree_with_a_ray_by_ray_reference():
+    rng = np.random.default_rng(7)
+    a = rng.uniform(-1, 1, (30, 2))
+    segs = np.hstack([a, a + rng.uniform(-0.6, 0.6, (30, 2))])
+    circles = np.column_stack([rng.uniform(-1, 1, (10, 2)), rng.uniform(0.02, 0.2, 10)])
+    origins = rng.uniform(-1, 1, (12, 2))
+    headings = rng.uniform(-math.pi, math.pi, 12)
+    got = cast(
+        origins,
+        headings,
+        rays=72,
+        max_range=0.5,
+        segments=SegmentGrid(segs, radius=0.5),
+        circles=circles,
+    )
+    want = np.array(
+        [
+            [reference_range(o, h + j * 2 * math.pi / 72, segs, circles, 0.5) for j in range(72)]
+            for o, h in zip(origins, headings, strict=True)
+        ]
+    )
+    assert np.abs(got - want).max() <= 1e-6
+    assert (want < 0.5).mean() > 0.2

@@ -214,53 +214,84 @@ def cast(
     o = np.asarray(origins, dtype=float).reshape(-1, 2)
     th = np.asarray(headings, dtype=float).reshape(-1)
     n = o.shape[0]
-    out = np.full((n, rays), max_range, dtype=float)
+    out = np.full(n * rays, max_range, dtype=float)
     cos_j, sin_j = ray_directions(rays)
     ch, sh = np.cos(th), np.sin(th)
+    keys, ranges = [], []
 
     pi, si, _, segs = near_segments(o, segments, max_range)
     if pi.size:
-        # Segment end points in each origin's own frame (rotated by -heading).
-        c, s = ch[pi, None], sh[pi, None]
+        # End points relative to the origin, rotated into its frame (ray j at j * 2 pi / rays).
         rel = segs[si].reshape(-1, 2, 2) - o[pi, None, :]
-        ax = c[:, 0:1] * rel[:, 0, 0:1] + s[:, 0:1] * rel[:, 0, 1:2]
-        ay = c[:, 0:1] * rel[:, 0, 1:2] - s[:, 0:1] * rel[:, 0, 0:1]
-        bx = c[:, 0:1] * rel[:, 1, 0:1] + s[:, 0:1] * rel[:, 1, 1:2]
-        by = c[:, 0:1] * rel[:, 1, 1:2] - s[:, 0:1] * rel[:, 1, 0:1]
-        ex, ey = bx - ax, by - ay
+        c, s = ch[pi, None], sh[pi, None]
+        local_x = c * rel[:, :, 0] + s * rel[:, :, 1]  # (P, 2): a and b
+        local_y = c * rel[:, :, 1] - s * rel[:, :, 0]
+        ax, ay = local_x[:, 0], local_y[:, 0]
+        ex, ey = local_x[:, 1] - ax, local_y[:, 1] - ay
+        # Only rays towards the part of the segment inside the range disc can hit it.
+        qa = ex * ex + ey * ey
+        qb = ax * ex + ay * ey
+        qc = ax * ax + ay * ay - max_range * max_range
+        root = np.sqrt(np.maximum(qb * qb - qa * qc, 0.0))
+        s_lo = np.clip((-qb - root) / qa, 0.0, 1.0)
+        s_hi = np.clip((-qb + root) / qa, 0.0, 1.0)
+        a1 = np.arctan2(ay + s_lo * ey, ax + s_lo * ex)
+        a2 = np.arctan2(ay + s_hi * ey, ax + s_hi * ex)
+        sweep = (a2 - a1 + math.pi) % (2 * math.pi) - math.pi
+        rep, j = _ray_windows(np.where(sweep >= 0, a1, a2), np.abs(sweep), rays)
+        cj, sj = cos_j[j], sin_j[j]
+        px, py, qx, qy = ax[rep], ay[rep], ex[rep], ey[rep]
         # Ray t*d meets a + u*e: t = (a x e)/(d x e), u = (a x d)/(d x e).
-        denom = cos_j * ey - sin_j * ex  # (P, rays)
-        t_num = ax * ey - ay * ex  # (P, 1)
-        u_num = ax * sin_j - ay * cos_j  # (P, rays)
-        sign = np.sign(denom)
-        t_num = t_num * sign
-        u_num *= sign
-        denom *= sign  # now >= 0
-        hit = (denom > 0) & (t_num >= 0) & (u_num >= 0) & (u_num <= denom)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(hit, t_num / denom, np.inf)
-        min_per_row(out, pi, t)
+            inv = 1.0 / (cj * qy - sj * qx)
+            t = (px * qy - py * qx) * inv
+            u = (px * sj - py * cj) * inv
+        t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf
+        keys.append(pi[rep] * rays + j)
+        ranges.append(t)
 
-    ci_p, ci = near_circles(o, circles, max_range, skip_circle)
-    if ci_p.size:
+    cp, ci = near_circles(o, circles, max_range, skip_circle)
+    if cp.size:
         circ = np.asarray(circles, dtype=float).reshape(-1, 3)[ci]
-        rx, ry = circ[:, 0] - o[ci_p, 0], circ[:, 1] - o[ci_p, 1]
-        c, s = ch[ci_p], sh[ci_p]
-        lx = (c * rx + s * ry)[:, None]
-        ly = (c * ry - s * rx)[:, None]
-        rho2 = (circ[:, 2] ** 2)[:, None]
-        b = cos_j * lx + sin_j * ly  # (P, rays): projection of the centre on the ray
-        q = (lx * lx + ly * ly) - rho2  # (P, 1): > 0 when the origin is outside
-        disc = b * b - q
+        rx, ry = circ[:, 0] - o[cp, 0], circ[:, 1] - o[cp, 1]
+        c, s = ch[cp], sh[cp]
+        lx, ly = c * rx + s * ry, c * ry - s * rx
+        d = np.hypot(lx, ly)
+        q = d * d - circ[:, 2] ** 2  # > 0 when the origin is outside
+        outside = q > 0
+        half = np.where(
+            outside, np.arcsin(np.minimum(circ[:, 2] / np.maximum(d, 1e-300), 1.0)), math.pi
+        )
+        rep, j = _ray_windows(np.arctan2(ly, lx) - half, 2 * half, rays)
+        b = cos_j[j] * lx[rep] + sin_j[j] * ly[rep]  # projection of the centre on the ray
+        qr = q[rep]
+        disc = b * b - qr
         root = np.sqrt(np.maximum(disc, 0.0))
-        near = b - root
         # From outside: the near crossing, if ahead. From inside: the far crossing.
-        t = np.where(q > 0, near, b + root)
-        t = np.where((disc >= 0) & (t >= 0), t, np.inf)
-        min_per_row(out, ci_p, t)
+        t = np.where(outside[rep], b - root, b + root)
+        t[~((disc >= 0) & (t >= 0))] = np.inf
+        keys.append(cp[rep] * rays + j)
+        ranges.append(t)
 
+    if keys:
+        np.minimum.at(out, np.concatenate(keys), np.concatenate(ranges))
     np.minimum(out, max_range, out=out)
-    return out.astype(np.float32)
+    return out.reshape(n, rays).astype(np.float32)
+
+
+def _ray_windows(start: np.ndarray, span: np.ndarray, rays: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rays whose angle ``j * 2 pi / rays`` may fall in ``[start, start + span]`` (rad), per item.
+
+    Returns ``(item, j)``, flat (E,) arrays listing every (item, ray) pair; one ray of
+    margin on each side, never more than ``rays`` rays per item.
+    """
+    step = 2 * math.pi / rays
+    j0 = np.floor((start - 1e-9) / step).astype(np.intp)
+    count = np.minimum(np.floor((span + 2e-9) / step).astype(np.intp) + 2, rays)
+    item = np.repeat(np.arange(count.size), count)
+    first = np.cumsum(count) - count
+    j = (np.repeat(j0 - first, count) + np.arange(item.size)) % rays
+    return item, j
 
 
 def min_per_row(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
