@@ -1,0 +1,269 @@
+"""``zencbf agent --robot NAME``: one robot's filter as its own OS process.
+
+The agent subscribes only to its own ``<prefix>/<robot>/scan``, ``pose`` and ``goal``
+keys, runs :class:`agents.filter.SafetyFilter` on them and publishes
+``<prefix>/<robot>/cmd_vel`` (a ``TwistStamped`` whose stamp echoes the pose it
+answers) and ``<prefix>/<robot>/filter`` (the filter record). It never receives
+another robot's data. While it runs it holds the liveliness token
+``<prefix>/<robot>/agent``, so the world knows it is there.
+
+It answers every pose it receives, using the latest scan (and the pose that scan was
+taken from) and the latest goal. Without a goal or a scan yet it commands zero. When
+no pose has arrived for ``--world-timeout`` seconds it says so once and goes on
+waiting; it resumes as soon as a world publishes again.
+
+Parameters: ``--scenario`` takes the robot's filter parameters and LiDAR set-up from a
+scenario file (its ``[filter]`` table merged with the robot's own); ``--variant`` and
+``--set NAME=VALUE`` override them. Any standard Zenoh config works (``--zenoh-config``),
+so an agent can run on another host connected to the same router.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from agents.filter import SafetyFilter, StepRecord
+from agents.params import FilterParams, ParamError
+from schemas import keys
+from schemas.bus import Inbox, SeqPublisher
+from schemas.codec import DecodeError, decode
+from schemas.helpers import point_xy, pose_xy_yaw, twist_msg
+from schemas.messages import (
+    FilterRecord,
+    Header,
+    LaserScan,
+    PointStamped,
+    PoseStamped,
+    Time,
+    TwistStamped,
+)
+from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+
+AGENT_TOKEN = "agent"
+
+
+def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> FilterRecord:
+    """The wire form of one filter step of ``robot`` answering the observation ``stamp``."""
+    return FilterRecord(
+        header=Header(stamp=stamp, frame_id=robot),
+        seq=seq,
+        variant=rec.variant,
+        h=float(rec.h),
+        grad_h=np.asarray(rec.grad_h, dtype=np.float64),
+        k_cir=float(rec.k_cir),
+        k_sts=float(rec.k_sts),
+        hold=bool(rec.hold),
+        u_nom=np.asarray(rec.u_nom, dtype=np.float64),
+        u=np.asarray(rec.u, dtype=np.float64),
+        v=float(rec.v),
+        omega=float(rec.omega),
+        n_points=int(rec.n_points),
+        points=np.asarray(rec.points, dtype=np.float32).ravel(),
+        status=rec.status,
+        reason=rec.reason,
+        solve_time_us=float(rec.solve_time_us),
+    )
+
+
+class AgentNode:
+    """The Zenoh side of one robot: inputs in, filter, command out."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        robot: str,
+        params: FilterParams,
+        *,
+        prefix: str = keys.DEFAULT_PREFIX,
+        rays: int = 360,
+        max_range: float = 0.5,
+        goal: tuple[float, float] | None = None,
+        world_timeout: float = 2.0,
+        stop: threading.Event | None = None,
+    ) -> None:
+        keys.validate_robot_name(robot)
+        self.robot = robot
+        self.prefix = prefix
+        self.filter = SafetyFilter(params, rays=rays, max_range=max_range)
+        self.goal = goal
+        self.world_timeout = world_timeout
+        self.stop = stop or threading.Event()
+        self._scan: np.ndarray | None = None
+        self._scan_stamp: tuple[int, int] | None = None
+        self._scan_pose: tuple[float, float, float] | None = None
+        self._last_pose_wall = time.monotonic()
+        self._world_missing = False
+        self._warned: set[str] = set()
+        self.steps = 0
+        self.dropped: dict[str, int] = {}
+        self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
+        self._rec = SeqPublisher(session, keys.robot_key(prefix, robot, "filter"))
+        self.inbox = Inbox()
+        for topic in ("scan", "pose", "goal"):
+            self.inbox.subscribe(session, keys.robot_key(prefix, robot, topic), topic)
+        # Declared last: once the world sees the token, the subscriptions above exist.
+        self._token = session.liveliness().declare_token(f"{prefix}/{robot}/{AGENT_TOKEN}")
+
+    def _drop(self, kind: str, exc: Exception) -> None:
+        self.dropped[kind] = self.dropped.get(kind, 0) + 1
+        if kind not in self._warned:
+            self._warned.add(kind)
+            print(f"agent {self.robot}: dropped a malformed {kind}: {exc}", file=sys.stderr)
+
+    def handle(self, tag: str, payload: bytes) -> None:
+        """Take one input; answer a pose with a command."""
+        try:
+            if tag == "scan":
+                msg = decode(LaserScan, payload)
+                self._scan = msg.ranges
+                self._scan_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+                self._scan_pose = None
+            elif tag == "goal":
+                msg = decode(PointStamped, payload)
+                xy = point_xy(msg)
+                if all(math.isfinite(c) for c in xy):
+                    self.goal = xy
+            elif tag == "pose":
+                msg = decode(PoseStamped, payload)
+                self._answer(msg)
+        except DecodeError as exc:
+            self._drop(tag, exc)
+
+    def _answer(self, pose_msg: PoseStamped) -> None:
+        self._last_pose_wall = time.monotonic()
+        if self._world_missing:
+            self._world_missing = False
+            print(f"agent {self.robot}: world is back", file=sys.stderr)
+        pose = pose_xy_yaw(pose_msg)
+        stamp = pose_msg.header.stamp
+        if self._scan is not None and self._scan_pose is None:
+            # The scan was taken at the pose with the same stamp (the world sends the scan
+            # first); a scan whose pose never came is taken from the current pose.
+            self._scan_pose = pose
+        if self.goal is None or self._scan is None:
+            self._cmd.put(self._twist(stamp, 0.0, 0.0))
+            return
+        (v, w), rec = self.filter.step(self._scan, pose, self.goal, scan_pose=self._scan_pose)
+        self._cmd.put(self._twist(stamp, v, w))
+        self._rec.put(filter_record_msg(self.robot, stamp, self._rec.seq, rec))
+        self.steps += 1
+
+    def _twist(self, stamp: Time, v: float, omega: float) -> TwistStamped:
+        msg = twist_msg(0.0, self.robot, v, omega)
+        msg.header = Header(stamp=stamp, frame_id=self.robot)
+        return msg
+
+    def run(self) -> None:
+        """Serve until ``stop`` is set."""
+        while not self.stop.is_set():
+            item = self.inbox.get(timeout=0.1)
+            if item is None:
+                if (
+                    not self._world_missing
+                    and time.monotonic() - self._last_pose_wall > self.world_timeout
+                ):
+                    self._world_missing = True
+                    print(
+                        f"agent {self.robot}: no pose for {self.world_timeout} s; "
+                        "waiting for a world",
+                        file=sys.stderr,
+                    )
+                continue
+            self.handle(item.tag, item.payload)
+
+
+def _parse_goal(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(c) for c in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--goal must be X,Y in metres, got {text!r}") from None
+    return (x, y)
+
+
+def _parse_set(text: str) -> tuple[str, Any]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"--set must be NAME=VALUE, got {text!r}")
+    try:
+        return name.strip(), json.loads(value)
+    except json.JSONDecodeError:
+        return name.strip(), value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, help="robot name ([a-z0-9_]+)")
+    parser.add_argument("--scenario", help="take filter parameters and LiDAR set-up from here")
+    parser.add_argument("--variant", help="filter variant (overrides the scenario)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        type=_parse_set,
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one filter parameter (repeatable), e.g. --set k_abs=0.1",
+    )
+    parser.add_argument("--goal", type=_parse_goal, help="initial goal X,Y (m) until one arrives")
+    parser.add_argument("--rays", type=int, help="LiDAR rays (default: scenario's, else 360)")
+    parser.add_argument(
+        "--range", type=float, help="LiDAR range, m (default: scenario's, else 0.5)"
+    )
+    parser.add_argument(
+        "--world-timeout", type=float, default=2.0, help="seconds without a pose before warning"
+    )
+    add_zenoh_arguments(parser)
+
+
+def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float]:
+    """Filter parameters and LiDAR (rays, range m) from the command line."""
+    mapping: dict[str, Any] = {}
+    rays, rng = 360, 0.5
+    if args.scenario:
+        from world.scenario import load_scenario
+
+        sc = load_scenario(args.scenario)
+        mapping.update(sc.robot_params(args.robot))
+        rays, rng = sc.lidar.rays, sc.lidar.range
+    if args.variant:
+        mapping["variant"] = args.variant
+    mapping.update(dict(args.set))
+    return (
+        FilterParams.from_mapping(mapping),
+        args.rays if args.rays is not None else rays,
+        args.range if args.range is not None else rng,
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        keys.validate_robot_name(args.robot)
+        params, rays, rng = params_from_args(args)
+    except (ParamError, ValueError, KeyError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    with zenoh.open(config_from_args(args)) as session:
+        node = AgentNode(
+            session,
+            args.robot,
+            params,
+            prefix=args.prefix,
+            rays=rays,
+            max_range=rng,
+            goal=args.goal,
+            world_timeout=args.world_timeout,
+            stop=stop,
+        )
+        node.run()
+    return 0

@@ -1,0 +1,362 @@
+"""``zencbf run SCENARIO``: a whole run through the real distributed stack.
+
+Starts, as separate OS processes, a Zenoh router on a free loopback port, a recorder
+(unless ``--no-record``), the world, and one agent per robot; shows progress; ends by
+itself when the world ends the run (every goal reached, or the duration is over);
+prints a per-robot table and exits 0 when the scenario's ``[expect]`` holds (or it has
+none), 1 when not, 2 on errors (a broken scenario, a process that died). Every child
+process ends with it, also on Ctrl-C.
+
+The children's output goes to a log file beside the recording
+(``runs/<scenario>-<time>.log``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from world.scenario import Scenario, ScenarioError, load_scenario
+
+EXIT_OK, EXIT_EXPECT, EXIT_ERROR = 0, 1, 2
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def zencbf_command(*args: str) -> list[str]:
+    """The command line running ``zencbf ARGS`` with this interpreter."""
+    return [sys.executable, "-m", "tools.cli", *args]
+
+
+@dataclass
+class Child:
+    """One process the launcher started."""
+
+    name: str
+    proc: subprocess.Popen
+    essential: bool = True
+
+
+@dataclass
+class RunConfig:
+    """What :func:`run_scenario` does (see ``zencbf run --help``)."""
+
+    scenario: Scenario
+    realtime: bool = False
+    record: Path | None = None
+    log: Path | None = None
+    endpoint: str | None = None
+    prefix: str = "zencbf"
+    progress: bool = True
+    timeout: float | None = None
+    extra_world_args: list[str] = field(default_factory=list)
+    extra_agent_args: dict[str, list[str]] = field(default_factory=dict)
+    view: bool = False
+    view_port: int = 8080
+
+
+class Launcher:
+    """Starts and supervises the processes of one run."""
+
+    def __init__(self, cfg: RunConfig, workdir: Path) -> None:
+        self.cfg = cfg
+        self.workdir = workdir
+        self.children: list[Child] = []
+        port = free_port()
+        self.endpoint = cfg.endpoint or f"tcp/127.0.0.1:{port}"
+        self.scenario_file = workdir / f"{cfg.scenario.name}.toml"
+        self.scenario_file.write_text(cfg.scenario.source_text)
+        self.summary_file = workdir / "summary.json"
+        log_path = cfg.log or workdir / "run.log"
+        self.log = open(log_path, "ab", buffering=0)  # noqa: SIM115 - closed in close()
+        self.log_path = log_path
+
+    def start(self, name: str, args: list[str], *, essential: bool = True) -> Child:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        proc = subprocess.Popen(
+            zencbf_command(*args),
+            stdin=subprocess.DEVNULL,
+            stdout=self.log,
+            stderr=self.log,
+            env=env,
+            start_new_session=True,  # Ctrl-C reaches the launcher only; it stops the rest
+        )
+        child = Child(name, proc, essential)
+        self.children.append(child)
+        return child
+
+    def start_all(self) -> Child:
+        """Start router, recorder, agents and world; return the world's child."""
+        cfg = self.cfg
+        conn = ["--connect", self.endpoint, "--prefix", cfg.prefix]
+        if cfg.endpoint is None:
+            self.start("router", ["router", "--listen", self.endpoint])
+        if cfg.record is not None:
+            cfg.record.parent.mkdir(parents=True, exist_ok=True)
+            rec_args = ["record", "-o", str(cfg.record), "--scenario", str(self.scenario_file)]
+            self.start("recorder", [*rec_args, "--quiet", *conn])
+        if cfg.view:
+            self.start("viewer", ["view", *conn, "--port", str(cfg.view_port)], essential=False)
+        for r in cfg.scenario.robots:
+            extra = cfg.extra_agent_args.get(r.name, [])
+            args = ["agent", "--robot", r.name, "--scenario", str(self.scenario_file), *conn]
+            self.start(f"agent {r.name}", [*args, *extra])
+        world_args = ["world", str(self.scenario_file), "--summary", str(self.summary_file)]
+        world_args += ["--clock", "realtime" if cfg.realtime else "lockstep"]
+        if cfg.timeout is not None:
+            world_args += ["--timeout", str(cfg.timeout)]
+        return self.start("world", [*world_args, *conn, *cfg.extra_world_args])
+
+    def dead_child(self) -> Child | None:
+        """An essential child (other than the world) that has exited, if any."""
+        for c in self.children:
+            if c.essential and c.name != "world" and c.proc.poll() is not None:
+                return c
+        return None
+
+    def stop_all(self, *, grace: float = 3.0) -> None:
+        """SIGTERM every child still running (recorder last), then SIGKILL stragglers."""
+        order = [c for c in self.children if c.name != "recorder"]
+        order += [c for c in self.children if c.name == "recorder"]
+        for c in order:
+            if c.proc.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    c.proc.send_signal(signal.SIGTERM)
+            if c.name in ("recorder", "world"):
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    c.proc.wait(timeout=grace)
+        deadline = time.monotonic() + grace
+        for c in self.children:
+            left = max(0.0, deadline - time.monotonic())
+            try:
+                c.proc.wait(timeout=left)
+            except subprocess.TimeoutExpired:
+                c.proc.kill()
+                c.proc.wait()
+
+    def close(self) -> None:
+        self.log.close()
+
+    def log_tail(self, lines: int = 20) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+        return "\n".join(text.splitlines()[-lines:])
+
+
+class Progress:
+    """Shows sim time and robots at goal, from the world's clock and events on Zenoh."""
+
+    def __init__(self, endpoint: str, prefix: str, duration: float, n_robots: int) -> None:
+        self.endpoint, self.prefix = endpoint, prefix
+        self.duration, self.n = duration, n_robots
+        self.sim_t = 0.0
+        self.reached: set[str] = set()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._tty = sys.stderr.isatty()
+        self._last_print = -math.inf
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _run(self) -> None:
+        import zenoh
+
+        from schemas.codec import DecodeError, decode
+        from schemas.messages import Clock, WorldEvent
+        from tools.zenoh_conf import make_config
+
+        def on_clock(sample: zenoh.Sample) -> None:
+            with contextlib.suppress(DecodeError):
+                self.sim_t = decode(Clock, sample.payload).clock.to_sec()
+
+        def on_event(sample: zenoh.Sample) -> None:
+            with contextlib.suppress(DecodeError):
+                ev = decode(WorldEvent, sample.payload)
+                if ev.kind == "goal_reached":
+                    self.reached.add(ev.robot)
+
+        with zenoh.open(make_config(connect=[self.endpoint])) as session:
+            session.declare_subscriber(f"{self.prefix}/world/clock", on_clock)
+            session.declare_subscriber(f"{self.prefix}/world/events", on_event)
+            while not self._stop.wait(0.25):
+                self.show()
+
+    def show(self, final: bool = False) -> None:
+        line = f"sim {self.sim_t:6.2f} / {self.duration:g} s   at goal {len(self.reached)}/{self.n}"
+        now = time.monotonic()
+        if self._tty:
+            print("\r" + line, end="\n" if final else "", file=sys.stderr, flush=True)
+        elif final or now - self._last_print >= 5.0:
+            print(line, file=sys.stderr, flush=True)
+            self._last_print = now
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=3.0)
+
+
+def format_table(summary: dict) -> str:
+    """The per-robot table ``zencbf run`` and ``zencbf report`` print."""
+    head = (
+        f"{'robot':<8} {'variant':<13} {'reached':>7} {'t_reach':>8} {'min_clr':>8} "
+        f"{'contacts':>8} {'path':>6} {'circ_s':>7} {'lost':>4}"
+    )
+    rows = [head, "-" * len(head)]
+    for r in summary["robots"]:
+        t = "-" if r.get("t_reach") is None else f"{r['t_reach']:.2f}"
+        rows.append(
+            f"{r['name']:<8} {r.get('variant', ''):<13} {'yes' if r['reached'] else 'no':>7} "
+            f"{t:>8} {r['min_clearance']:8.3f} {r['contacts']:8d} {r['path_length']:6.2f} "
+            f"{r.get('circulation_s', 0.0):7.2f} {r.get('agent_lost', 0):4d}"
+        )
+    ok = "success" if summary["success"] else "FAILED"
+    rows.append(
+        f"{summary['scenario']}: {ok}; sim {summary['sim_s']:.2f} s in {summary['wall_s']:.2f} s "
+        f"wall; contacts {summary['contacts']}"
+    )
+    for v in summary.get("violations", []):
+        rows.append(f"expect violated: {v}")
+    return "\n".join(rows)
+
+
+def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
+    """Run ``cfg`` to its end; return (exit code, summary or None on error)."""
+    t0 = time.monotonic()
+    interrupted = threading.Event()
+    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    prev_term = signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
+    with tempfile.TemporaryDirectory(prefix="zencbf-run-") as tmp:
+        launcher = Launcher(cfg, Path(tmp))
+        progress = None
+        try:
+            world = launcher.start_all()
+            if cfg.progress:
+                progress = Progress(
+                    launcher.endpoint, cfg.prefix, cfg.scenario.duration, len(cfg.scenario.robots)
+                )
+                progress.start()
+            failure = None
+            while world.proc.poll() is None:
+                if interrupted.is_set():
+                    failure = "interrupted"
+                    break
+                dead = launcher.dead_child()
+                if dead is not None:
+                    failure = f"{dead.name} exited with status {dead.proc.returncode}"
+                    break
+                time.sleep(0.05)
+            if failure is None and world.proc.returncode != 0:
+                failure = f"world exited with status {world.proc.returncode}"
+        finally:
+            if progress is not None:
+                progress.stop()
+                progress.show(final=True)
+            launcher.stop_all()
+            launcher.close()
+            signal.signal(signal.SIGINT, previous)
+            signal.signal(signal.SIGTERM, prev_term)
+        if failure is not None:
+            print(f"error: {failure}; the run stopped. Log: {launcher.log_path}", file=sys.stderr)
+            tail = launcher.log_tail()
+            if tail:
+                print(tail, file=sys.stderr)
+            return (130 if failure == "interrupted" else EXIT_ERROR), None
+        try:
+            summary = json.loads(launcher.summary_file.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            print(f"error: the world wrote no summary ({exc})", file=sys.stderr)
+            return EXIT_ERROR, None
+    summary["world_wall_s"] = summary.get("wall_s")
+    summary["wall_s"] = time.monotonic() - t0
+    summary["record"] = str(cfg.record) if cfg.record else None
+    summary["log"] = str(cfg.log) if cfg.log else None
+    summary["endpoint"] = launcher.endpoint
+    return (EXIT_OK if summary["expect_ok"] else EXIT_EXPECT), summary
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", help="built-in scenario name (see `zencbf scenarios`) or path")
+    parser.add_argument("--variant", help="filter variant for every robot (overrides the file)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (overrides the file)")
+    parser.add_argument(
+        "--realtime", action="store_true", help="wall-clock rate instead of lockstep"
+    )
+    parser.add_argument("--timeout", type=float, help="see `zencbf world --help`")
+    parser.add_argument("--summary", metavar="FILE.json", help="write the summary as JSON here")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record into this file")
+    parser.add_argument(
+        "--no-record",
+        action="store_true",
+        help="do not record (default: runs/<scenario>-<time>.mcap)",
+    )
+    parser.add_argument("--runs-dir", default="runs", help="where recordings and logs go (runs/)")
+    parser.add_argument(
+        "--view", action="store_true", help="serve the browser viewer during the run"
+    )
+    parser.add_argument("--port", type=int, default=8080, help="viewer port with --view (8080)")
+    parser.add_argument(
+        "--connect",
+        metavar="ENDPOINT",
+        help="use this existing router instead of starting one (e.g. tcp/127.0.0.1:7447)",
+    )
+    parser.add_argument("--prefix", default="zencbf", help="key prefix of this run")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.variant is not None or args.duration is not None:
+            scenario = scenario.with_overrides(duration=args.duration, variant=args.variant)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    runs = Path(args.runs_dir)
+    runs.mkdir(parents=True, exist_ok=True)
+    base = runs / f"{scenario.name}-{stamp}"
+    record = (
+        None if args.no_record else Path(args.record) if args.record else base.with_suffix(".mcap")
+    )
+    cfg = RunConfig(
+        scenario=scenario,
+        realtime=args.realtime,
+        record=record,
+        log=base.with_suffix(".log"),
+        endpoint=args.connect,
+        prefix=args.prefix,
+        progress=not args.quiet,
+        timeout=args.timeout,
+        view=args.view,
+        view_port=args.port,
+    )
+    code, summary = run_scenario(cfg)
+    if summary is None:
+        return code
+    print(format_table(summary))
+    if summary.get("record"):
+        print(f"recording: {summary['record']}")
+    print(f"log: {summary['log']}")
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(summary, indent=2))
+    return code

@@ -1,0 +1,512 @@
+"""``zencbf world SCENARIO``: the world process.
+
+One process simulates every robot of a scenario (:class:`world.sim.Sim`) and talks to
+the agents only through Zenoh keys (:mod:`schemas.keys`): per robot it publishes
+``scan`` (every LiDAR period), ``pose`` (every tick) and ``goal`` (at start, when it
+changes, and once per simulated second), plus ``world/clock``, ``world/events`` and
+``world/map``; it applies the ``cmd_vel`` it receives.
+
+Clocks:
+
+* ``lockstep`` (default): tick k publishes the observations stamped ``k * dt`` and
+  waits until every live agent has answered with a command carrying that stamp, or
+  until ``--timeout`` wall seconds have passed (a robot that did not answer gets zero
+  velocity for that tick). Results are deterministic and runs go as fast as the
+  agents allow.
+* ``realtime``: ticks at wall-clock rate and holds each robot's latest command; a
+  robot whose command is older than ``--timeout`` is stopped.
+
+An agent is live while its liveliness token ``<prefix>/<robot>/agent`` exists: when
+it disappears the robot is braked to zero at once and stays where it is, an obstacle
+for the others, and an ``agent_lost`` event is published.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import zenoh
+
+from schemas import keys
+from schemas.bus import Inbox, Received, SeqPublisher
+from schemas.codec import DecodeError, decode, encode
+from schemas.helpers import clock_msg, header, point_msg, point_xy, pose_msg, scan_msg
+from schemas.messages import FilterRecord, PointStamped, StaticMap, Time, TwistStamped, WorldEvent
+from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
+from world.sim import Sim
+
+#: the liveliness token each agent declares, relative to its robot namespace
+AGENT_TOKEN = "agent"
+#: default wall-clock timeouts (s) of the two clocks
+DEFAULT_TIMEOUT = {"lockstep": 2.0, "realtime": 0.5}
+
+
+def agent_token_key(prefix: str, robot: str) -> str:
+    """The liveliness key of ``robot``'s agent: ``<prefix>/<robot>/agent``."""
+    return f"{prefix}/{robot}/{AGENT_TOKEN}"
+
+
+def static_map_msg(scenario: Scenario, stamp_s: float) -> StaticMap:
+    """The scenario's obstacles, robots and goals as a :class:`StaticMap` message."""
+    sizes, points = [], []
+    for o in scenario.obstacles:
+        if isinstance(o, Polygon):
+            sizes.append(len(o.vertices))
+            points.extend(c for v in o.vertices for c in v)
+    return StaticMap(
+        header=header(stamp_s, "world"),
+        scenario=scenario.name,
+        scenario_toml=scenario.source_text,
+        segments=scenario.segments().astype(np.float64).ravel(),
+        circles=scenario.circles().astype(np.float64).ravel(),
+        polygon_sizes=np.array(sizes, dtype=np.uint32),
+        polygon_points=np.array(points, dtype=np.float64),
+        robot_names=scenario.robot_names(),
+        robot_goals=np.array([c for r in scenario.robots for c in r.goal], dtype=np.float64),
+        robot_radius=ROBOT_RADIUS,
+    )
+
+
+def _stamp_key(t: Time) -> tuple[int, int]:
+    return (t.sec, t.nanosec)
+
+
+@dataclass
+class RobotBook:
+    """What the world process learns about one robot beyond physics."""
+
+    live: bool = False
+    ever_live: bool = False
+    agent_lost: int = 0
+    restarts: int = 0
+    timeouts: int = 0
+    circulation_s: float = 0.0
+    variant: str = ""
+    last_cmd: tuple[float, float] = (0.0, 0.0)
+    last_cmd_wall: float = -math.inf
+    bad_messages: int = 0
+
+
+@dataclass
+class WorldOptions:
+    """How the world process runs (see ``zencbf world --help``)."""
+
+    clock: str = "lockstep"
+    timeout: float | None = None
+    wait_agents: float = 30.0
+    stop_at_goal: bool = True
+    progress: Callable[[float, int, int], None] | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def timeout_s(self) -> float:
+        return DEFAULT_TIMEOUT[self.clock] if self.timeout is None else self.timeout
+
+
+class WorldNode:
+    """The world's Zenoh side: publishes observations, collects commands, steps the sim."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        session: zenoh.Session,
+        *,
+        prefix: str = keys.DEFAULT_PREFIX,
+        options: WorldOptions | None = None,
+        stop: threading.Event | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.session = session
+        self.prefix = prefix
+        self.opt = options or WorldOptions()
+        self.stop = stop or threading.Event()
+        self.sim = Sim(scenario)
+        self.names = scenario.robot_names()
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.book = {n: RobotBook() for n in self.names}
+        self._pub: dict[tuple[str, str], SeqPublisher] = {}
+        for n in self.names:
+            for topic in ("scan", "pose", "goal"):
+                self._pub[(n, topic)] = SeqPublisher(session, keys.robot_key(prefix, n, topic))
+        for topic in ("clock", "events", "map"):
+            self._pub[("world", topic)] = SeqPublisher(session, keys.world_key(prefix, topic))
+        self.inbox = Inbox()
+        self.inbox.subscribe(session, keys.all_robots_key(prefix, "cmd_vel"), "cmd")
+        self.inbox.subscribe(session, keys.all_robots_key(prefix, "goal"), "goal")
+        self.inbox.subscribe(session, keys.all_robots_key(prefix, "filter"), "filter")
+        self._liveliness = session.liveliness().declare_subscriber(
+            f"{prefix}/*/{AGENT_TOKEN}", self._on_liveliness, history=True
+        )
+        self._cmd_for: dict[str, tuple[int, int]] = {}
+        self._cmds = np.zeros((len(self.names), 2))
+        self._event_log: list[dict] = []
+        self._warned: set[str] = set()
+        self.wall_s = 0.0
+        lidar = scenario.lidar
+        self._scan_args = dict(
+            angle_min=0.0,
+            angle_increment=2.0 * math.pi / lidar.rays,
+            range_min=0.0,
+            range_max=lidar.range,
+            scan_time=lidar.period,
+        )
+
+    # ---- inputs ---------------------------------------------------------------------
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        robot = str(sample.key_expr).split("/")[-2]
+        tag = "alive" if sample.kind == zenoh.SampleKind.PUT else "lost"
+        self.inbox._q.put(Received(tag, str(sample.key_expr), robot.encode(), None))
+
+    def _warn_once(self, kind: str, message: str) -> None:
+        if kind not in self._warned:
+            self._warned.add(kind)
+            print(f"world: {message} (further ones are counted, not printed)", file=sys.stderr)
+
+    def _robot_of(self, item: Received) -> str | None:
+        try:
+            robot, _ = keys.parse_key(self.prefix, item.key)
+        except ValueError:
+            return None
+        return robot if robot in self.book else None
+
+    def _handle(self, item: Received, stamp: tuple[int, int] | None) -> str | None:
+        """Apply one input; return the robot name when it is a command answering ``stamp``."""
+        if item.tag in ("alive", "lost"):
+            self._liveness(item.payload.decode(), item.tag == "alive")
+            return None
+        robot = self._robot_of(item)
+        if robot is None:
+            return None
+        book = self.book[robot]
+        try:
+            if item.tag == "cmd":
+                msg = decode(TwistStamped, item.payload)
+            elif item.tag == "goal":
+                msg = decode(PointStamped, item.payload)
+            else:
+                msg = decode(FilterRecord, item.payload)
+        except DecodeError as exc:
+            book.bad_messages += 1
+            self._warn_once(
+                f"decode-{item.tag}", f"dropped a malformed {item.tag} from {robot}: {exc}"
+            )
+            return None
+        if item.tag == "goal":
+            xy = point_xy(msg)
+            i = self.index[robot]
+            if all(math.isfinite(c) for c in xy) and tuple(self.sim.goals()[i]) != xy:
+                self.sim.set_goal(i, xy)
+                self._event("goal_changed", robot, x=xy[0], y=xy[1])
+            return None
+        if item.tag == "filter":
+            book.variant = msg.variant
+            if msg.hold or msg.k_sts > 0.0:
+                book.circulation_s += self.scenario.dt
+            return None
+        v, w = float(msg.twist.linear.x), float(msg.twist.angular.z)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            book.bad_messages += 1
+            self._warn_once(
+                "nan-cmd", f"ignored a non-finite command from {robot}: v={v} omega={w}"
+            )
+            v = w = 0.0
+        book.last_cmd = (v, w)
+        book.last_cmd_wall = time.monotonic()
+        if stamp is not None and _stamp_key(msg.header.stamp) == stamp:
+            self._cmds[self.index[robot]] = (v, w)
+            return robot
+        return None
+
+    def _liveness(self, robot: str, alive: bool) -> None:
+        book = self.book.get(robot)
+        if book is None:
+            return
+        if alive and not book.live:
+            if book.ever_live:
+                book.restarts += 1
+            book.live = book.ever_live = True
+            self._event("agent_joined", robot)
+        elif not alive and book.live:
+            book.live = False
+            book.agent_lost += 1
+            self._cmds[self.index[robot]] = 0.0
+            book.last_cmd = (0.0, 0.0)
+            self._event("agent_lost", robot)
+
+    # ---- outputs --------------------------------------------------------------------
+
+    def _event(self, kind: str, robot: str = "", other: str = "", x=None, y=None, detail=""):
+        if x is None and robot in self.index:
+            x, y = self.sim.poses()[self.index[robot], :2]
+        ev = WorldEvent(
+            header=header(self.sim.time, "world"),
+            seq=self._pub[("world", "events")].seq,
+            kind=kind,
+            robot=robot,
+            other=other,
+            x=float(x or 0.0),
+            y=float(y or 0.0),
+            detail=detail,
+        )
+        self._pub[("world", "events")].put(ev)
+        self._event_log.append({"t": self.sim.time, "kind": kind, "robot": robot, "other": other})
+
+    def publish_static(self) -> None:
+        """Publish the map and every robot's goal (late joiners get them within 1 s)."""
+        self._pub[("world", "map")].put(static_map_msg(self.scenario, self.sim.time))
+        for n, g in zip(self.names, self.sim.goals(), strict=True):
+            self._pub[(n, "goal")].put(point_msg(self.sim.time, "world", g[0], g[1]))
+
+    def publish_observations(self) -> Time:
+        """Publish clock, scans (when due) and poses for the current tick; return its stamp."""
+        t = self.sim.time
+        stamp = Time.from_sec(t)
+        self._pub[("world", "clock")].put(clock_msg(t))
+        if self.sim.tick % self.scenario.scan_every == 0:
+            scans = self.sim.scans()
+            for i, n in enumerate(self.names):
+                msg = scan_msg(t, n, scans[i], **self._scan_args)
+                self._pub[(n, "scan")].put_bytes(encode(msg))
+        for i, n in enumerate(self.names):
+            x, y, th = self.sim.poses()[i]
+            self._pub[(n, "pose")].put(pose_msg(t, "world", x, y, th))
+        return stamp
+
+    # ---- the loops ------------------------------------------------------------------
+
+    def wait_for_agents(self) -> None:
+        """Lockstep start: wait until every robot's agent is live (or ``wait_agents`` s)."""
+        deadline = time.monotonic() + self.opt.wait_agents
+        last_static = -math.inf
+        while not self.stop.is_set() and not all(b.live for b in self.book.values()):
+            now = time.monotonic()
+            if now >= deadline:
+                missing = [n for n, b in self.book.items() if not b.live]
+                print(f"world: starting without agents for {missing}", file=sys.stderr)
+                return
+            if now - last_static > 0.5:
+                self.publish_static()
+                last_static = now
+            item = self.inbox.get(timeout=min(0.1, deadline - now))
+            if item is not None:
+                self._handle(item, None)
+        # Let the agents' subscriptions settle at the router before tick 0.
+        self.publish_static()
+
+    def _all_reached(self) -> bool:
+        return all(s.reached_at is not None for s in self.sim.stats())
+
+    def _step(self) -> None:
+        info = self.sim.step(self._cmds)
+        for ev in info.events:
+            name = self.names[ev.robot]
+            self._event(ev.kind, name, ev.other, ev.position[0], ev.position[1])
+        for i in np.flatnonzero(info.bad_command):
+            self._event("bad_command", self.names[i], detail="non-finite command replaced by 0")
+
+    def run(self) -> dict:
+        """Run the scenario to its end (duration, all goals reached, or ``stop``)."""
+        t0 = time.monotonic()
+        if self.opt.clock == "lockstep":
+            self.wait_for_agents()
+        self._event("run_started", detail=json.dumps({"clock": self.opt.clock}))
+        start_wall = time.monotonic()
+        ticks = self.scenario.ticks
+        static_every = max(1, int(round(1.0 / self.scenario.dt)))
+        timeout = self.opt.timeout_s
+        while self.sim.tick < ticks and not self.stop.is_set():
+            if self.sim.tick % static_every == 0 and self.sim.tick:
+                self.publish_static()
+            if self.opt.clock == "lockstep":
+                self._lockstep_tick(timeout)
+            else:
+                self._realtime_tick(start_wall, timeout)
+            if self.opt.progress is not None:
+                reached = sum(s.reached_at is not None for s in self.sim.stats())
+                self.opt.progress(self.sim.time, reached, len(self.names))
+            if self.opt.stop_at_goal and self._all_reached():
+                break
+        self._drain(0.2)
+        self.wall_s = time.monotonic() - t0
+        summary = self.summary()
+        self._event("run_finished", detail=json.dumps(summary))
+        return summary
+
+    def _lockstep_tick(self, timeout: float) -> None:
+        stamp = _stamp_key(self.publish_observations())
+        self._cmds[:] = 0.0
+        pending = {n for n, b in self.book.items() if b.live}
+        deadline = time.monotonic() + timeout
+        while pending:
+            left = deadline - time.monotonic()
+            item = self.inbox.get(timeout=max(left, 0.0)) if left > 0 else None
+            if item is None:
+                for n in pending:
+                    self.book[n].timeouts += 1
+                self._warn_once("timeout", f"no command within {timeout} s from {sorted(pending)}")
+                break
+            robot = self._handle(item, stamp)
+            if robot is not None:
+                pending.discard(robot)
+            pending = {n for n in pending if self.book[n].live}
+        self._step()
+
+    def _realtime_tick(self, start_wall: float, timeout: float) -> None:
+        self.publish_observations()
+        due = start_wall + (self.sim.tick + 1) * self.scenario.dt
+        while True:
+            left = due - time.monotonic()
+            if left <= 0:
+                break
+            item = self.inbox.get(timeout=left)
+            if item is not None:
+                self._handle(item, None)
+        now = time.monotonic()
+        for n, b in self.book.items():
+            fresh = b.live and now - b.last_cmd_wall <= timeout
+            self._cmds[self.index[n]] = b.last_cmd if fresh else (0.0, 0.0)
+        self._step()
+
+    def _drain(self, seconds: float) -> None:
+        """Take in what is still arriving (late filter records) for ``seconds``."""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            item = self.inbox.get(timeout=left)
+            if item is not None:
+                self._handle(item, None)
+
+    # ---- results --------------------------------------------------------------------
+
+    def summary(self) -> dict:
+        """The run's outcome, JSON-ready (see the README for the fields)."""
+        sc = self.scenario
+        stats = self.sim.stats()
+        goals = self.sim.goals()
+        look = self.sim.lookahead_points()
+        robots = []
+        for i, (n, s) in enumerate(zip(self.names, stats, strict=True)):
+            b = self.book[n]
+            robots.append(
+                {
+                    "name": n,
+                    "variant": b.variant,
+                    "reached": s.reached_at is not None,
+                    "t_reach": s.reached_at,
+                    "final_distance": float(np.hypot(*(look[i] - goals[i]))),
+                    "min_clearance": s.min_clearance,
+                    "contacts": s.contacts,
+                    "obstacle_contacts": s.obstacle_contacts,
+                    "robot_contacts": s.robot_contacts,
+                    "path_length": s.path_length,
+                    "circulation_s": round(b.circulation_s, 9),
+                    "agent_lost": b.agent_lost,
+                    "restarts": b.restarts,
+                    "timeouts": b.timeouts,
+                    "bad_messages": b.bad_messages,
+                }
+            )
+        contacts = self.sim.summary()["contacts"]
+        reached_all = all(r["reached"] for r in robots)
+        violations = []
+        exp = sc.expect
+        if exp.reach_all_within is not None:
+            late = [
+                r["name"]
+                for r in robots
+                if r["t_reach"] is None or r["t_reach"] > exp.reach_all_within + 1e-9
+            ]
+            if late:
+                violations.append(f"not at goal within {exp.reach_all_within} s: {late}")
+        if exp.max_contacts is not None and contacts > exp.max_contacts:
+            violations.append(f"{contacts} contacts > max_contacts {exp.max_contacts}")
+        variants = sorted({r["variant"] for r in robots if r["variant"]})
+        return {
+            "scenario": sc.name,
+            "variant": ",".join(variants) if variants else "",
+            "clock": self.opt.clock,
+            "success": bool(reached_all and contacts == 0),
+            "sim_s": round(self.sim.time, 9),
+            "ticks": self.sim.tick,
+            "wall_s": self.wall_s,
+            "contacts": contacts,
+            "all_reached_at": max((r["t_reach"] for r in robots), default=None)
+            if reached_all
+            else None,
+            "expect": {"reach_all_within": exp.reach_all_within, "max_contacts": exp.max_contacts},
+            "expect_ok": not violations,
+            "violations": violations,
+            "robots": robots,
+            "events": self._event_log,
+        }
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    parser.add_argument(
+        "--clock", choices=("lockstep", "realtime"), default="lockstep", help="(default lockstep)"
+    )
+    parser.add_argument(
+        "--realtime",
+        dest="clock",
+        action="store_const",
+        const="realtime",
+        help="= --clock realtime",
+    )
+    parser.add_argument("--duration", type=float, help="simulated seconds (overrides the file)")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        help="wall seconds: lockstep waits this long for a command (default 2.0); "
+        "realtime stops a robot whose command is older (default 0.5)",
+    )
+    parser.add_argument(
+        "--wait-agents",
+        type=float,
+        default=30.0,
+        help="lockstep: wall seconds to wait for every agent before tick 0 (default 30)",
+    )
+    parser.add_argument(
+        "--run-to-end",
+        action="store_true",
+        help="keep going for the whole duration even when every robot is at its goal",
+    )
+    parser.add_argument("--summary", metavar="FILE.json", help="write the run's summary here")
+    add_zenoh_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.duration is not None:
+            scenario = scenario.with_overrides(duration=args.duration)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    options = WorldOptions(
+        clock=args.clock,
+        timeout=args.timeout,
+        wait_agents=args.wait_agents,
+        stop_at_goal=not args.run_to_end,
+    )
+    with zenoh.open(config_from_args(args)) as session:
+        node = WorldNode(scenario, session, prefix=args.prefix, options=options, stop=stop)
+        summary = node.run()
+    if args.summary:
+        with open(args.summary, "w") as f:
+            json.dump(summary, f, indent=2)
+    print(json.dumps({k: summary[k] for k in ("scenario", "success", "sim_s", "wall_s")}))
+    return 0
