@@ -320,7 +320,7 @@ def plot_run(run: RunLog, out_dir: str | os.PathLike[str]) -> list[Path]:
                 step="post",
                 label="hold",
             )
-            ax.legend(loc="lower right", fontsize=8)
+            ax.legend(loc="best", fontsize=8)
         ax.set_ylim(-1.05, 1.05)
         ax.set_title(r.name, fontsize=9, loc="left")
     save(fig, "k_cir.png")
@@ -334,7 +334,7 @@ def plot_run(run: RunLog, out_dir: str | os.PathLike[str]) -> list[Path]:
             ax.axhline(radius, color="tab:red", ls="--", lw=1, label=f"robot radius {radius} m")
         ax.set_ylim(bottom=0)
         ax.set_title(r.name, fontsize=9, loc="left")
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="best", fontsize=8)
     save(fig, "closest_return.png")
 
     # |u| vs |u_nom| vs the speed limit
@@ -348,7 +348,7 @@ def plot_run(run: RunLog, out_dir: str | os.PathLike[str]) -> list[Path]:
             ax.axhline(run.speed_limit, color="tab:red", ls="--", lw=1, label="u_m")
         ax.set_ylim(bottom=0)
         ax.set_title(r.name, fontsize=9, loc="left")
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="best", fontsize=8)
     save(fig, "speed.png")
     return written
 
