@@ -141,3 +141,14 @@ def test_stamp_is_read_from_big_endian_cdr_too():
 
     payload = b"\x00\x00\x00\x00" + struct.pack(">iI", 7, 9) + b"\x00" * 8
     assert cdr_stamp_ns(payload) == 7_000_000_009
+
+
+def test_a_failing_writer_is_reported_when_the_recorder_closes(router, tmp_path):
+    with client(router) as sub, client(router) as pub:
+        rec = Recorder(tmp_path / "run.mcap", session=sub)
+        settle()
+        rec._writer._file.close()  # the disk goes away under the writer
+        publish(pub, synthetic_run(steps=300))
+        time.sleep(0.5)
+        with pytest.raises(RuntimeError, match="failed"):
+            rec.close()

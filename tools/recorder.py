@@ -403,17 +403,19 @@ class LogWriter:
         if self._closed:
             return
         self._closed = True
-        self._writer.add_metadata(
-            STATS_METADATA_NAME,
-            {
-                "started_ns": str(self.started_ns),
-                "stopped_ns": str(time.time_ns()),
-                "topics": json.dumps({k: s.to_dict() for k, s in self.stats().items()}),
-                "unrecognised": json.dumps(self.unrecognised),
-            },
-        )
-        self._writer.finish()
-        self._file.close()
+        try:
+            self._writer.add_metadata(
+                STATS_METADATA_NAME,
+                {
+                    "started_ns": str(self.started_ns),
+                    "stopped_ns": str(time.time_ns()),
+                    "topics": json.dumps({k: s.to_dict() for k, s in self.stats().items()}),
+                    "unrecognised": json.dumps(self.unrecognised),
+                },
+            )
+            self._writer.finish()
+        finally:
+            self._file.close()
 
     def __enter__(self) -> LogWriter:
         return self
@@ -473,6 +475,8 @@ class Recorder:
         self._snapshot: dict[str, TopicStats] = {}
         self._error: BaseException | None = None
         self._closed = False
+        writing = self._writing = threading.Event()  # cleared if the writer thread fails
+        writing.set()
         self._thread = threading.Thread(target=self._run, name="zencbf-recorder", daemon=True)
         self._thread.start()
         put = self._queue.put
@@ -480,6 +484,8 @@ class Recorder:
 
         def on_sample(sample: Any) -> None:
             t = now()
+            if not writing.is_set():
+                return  # the writer failed: do not pile samples up in memory
             attachment = sample.attachment
             put(
                 (
@@ -513,13 +519,15 @@ class Recorder:
                 if writer._unflushed == 0:
                     self._publish_stats()
         except BaseException as exc:  # keep the file finalisable and tell the owner
+            self._writing.clear()
             self._error = exc
             print(f"recorder: writing {self.path} failed: {exc!r}", file=sys.stderr)
-        finally:
-            try:
-                writer.close()
-            finally:
-                self._publish_stats()
+        try:
+            writer.close()
+        except Exception as exc:  # e.g. the disk went away; the first error is the story
+            self._writing.clear()
+            self._error = self._error or exc
+        self._publish_stats()
 
     def _publish_stats(self) -> None:
         snapshot = {k: TopicStats(**asdict(s)) for k, s in self._writer.stats().items()}
