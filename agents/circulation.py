@@ -6,7 +6,7 @@ ALGORITHM.md sections 4 and 5. Pure functions on plain floats (units: m, m/s, ra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
 def circulation_coefficient(
@@ -61,8 +61,7 @@ def circulation_direction(
     return c * gx - s * gy, s * gx + c * gy
 
 
-@dataclass(frozen=True)
-class HoldState:
+class HoldState(NamedTuple):
     """Hold state of one robot: ``hold`` and the goal distance ``d0`` (m) where it began."""
 
     hold: bool = False

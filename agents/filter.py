@@ -203,9 +203,9 @@ class SafetyFilter:
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
         p = self.params
         try:
-            px, py, th = (float(v) for v in pose)
-            gxg, gyg = (float(v) for v in goal)
-            sx, sy, sth = (px, py, th) if scan_pose is None else (float(v) for v in scan_pose)
+            px, py, th = map(float, pose)
+            gxg, gyg = map(float, goal)
+            sx, sy, sth = (px, py, th) if scan_pose is None else map(float, scan_pose)
         except (TypeError, ValueError) as exc:
             return self._refuse("bad_input", f"pose, goal and scan_pose must be numbers: {exc}")
         if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
@@ -274,24 +274,25 @@ class SafetyFilter:
 
         self._prev_u = (ux, uy)
         v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
+        vectors = np.array(((ghx, ghy), (unx, uny), (ux, uy), u_cir))
         return StepRecord(
             variant=p.variant,
             status=status,
             reason=reason if status == "infeasible_kept_previous" else reading.reason,
             h=h,
-            grad_h=np.array((ghx, ghy)),
+            grad_h=vectors[0],
             k_cir=k_cir,
             k_sts=k_sts,
             hold=self.hold_state.hold,
-            u_nom=np.array((unx, uny)),
-            u=np.array((ux, uy)),
+            u_nom=vectors[1],
+            u=vectors[2],
             v=v,
             omega=omega,
             n_points=len(points),
             points=points,
             n_detected=n_detected,
             n_invalid=reading.n_invalid,
-            u_cir=np.array(u_cir),
+            u_cir=vectors[3],
             qp_iterations=iterations,
             qp_solver=qp_solver,
         )

@@ -13,6 +13,7 @@ prior mean 1, every kept point labelled -1 (target -2 about the mean), noise
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -215,8 +216,7 @@ def value_and_grad(
     return h, gx, gy
 
 
-@dataclass(frozen=True)
-class LocalSafety:
+class LocalSafety(NamedTuple):
     """h and grad h at one query point, with the GP behind it (from :func:`safety_at`).
 
     Attributes:
@@ -262,8 +262,6 @@ class LidarSafety:
         rows = (self.capacity + 8) & ~7
         self._left = np.zeros((rows, 4))  # rows [x, y, |p|^2, 1]
         self._left[:, 3] = 1.0
-        self._right = np.zeros((rows, 4))  # rows [-2x, -2y, 1, |p|^2]
-        self._right[:, 2] = 1.0
         self._d2 = np.zeros(rows * rows)
         self._near = np.zeros(rows * rows, dtype=bool)
         self._target = np.full(self.capacity, TARGET)
@@ -294,16 +292,12 @@ class LidarSafety:
             raise ValueError(f"{m} points exceed the capacity {self.capacity} of this LidarSafety")
         mp = (m + 8) & ~7  # the M points, the query, padding to whole bytes per row
         left = self._left[:mp]
-        right = self._right[:mp]
         left[:m, :2] = points
         left[:m, 2] = sq_norms
-        np.multiply(points, -2.0, out=right[:m, :2])
-        right[:m, 3] = sq_norms
-        qq = qx * qx + qy * qy
-        left[m, :3] = (qx, qy, qq)
-        right[m] = (-2.0 * qx, -2.0 * qy, 1.0, qq)
+        left[m, :3] = (qx, qy, qx * qx + qy * qy)
         d2 = self._d2[: mp * mp].reshape(mp, mp)
-        np.matmul(left, right.T, out=d2)
+        # [x, y, |p|^2, 1] . [-2x, -2y, 1, |p|^2] = |a|^2 + |b|^2 - 2 a.b for every pair
+        np.dot(left, np.dot(_GRAM, left.T), out=d2)
         near = self._near[: mp * mp]
         np.less_equal(self._d2[: mp * mp], self._near_sq, out=near)
         bits = np.packbits(near, bitorder="little").tobytes()
@@ -320,12 +314,12 @@ class LidarSafety:
         n = len(kept)
         kept.append(m)
         ext = np.array(kept)
-        k = d2.take(ext[:, None] * mp + ext)
+        k = d2[ext[:, None], ext]
         k *= self._scale
         np.exp(k, out=k)
         if self._s2 != 1.0:
             k *= self._s2
-        k.ravel()[: n * (n + 2) : n + 2] += self._noise  # diagonal of the training block
+        k.ravel()[:: n + 2] = self._s2 + self._noise  # diagonal: k(x, x) + sigma_y^2
         beta = _solve(k[:n, :n], self._target[:n])
         w = k[n, :n] * beta
         # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
@@ -334,6 +328,12 @@ class LidarSafety:
         return LocalSafety(
             ext[:n], beta, self._s2 * sw + self._offset, ((sx - qx * sw) * il, (sy - qy * sw) * il)
         )
+
+
+#: [x, y, |p|^2, 1] -> [-2x, -2y, 1, |p|^2]
+_GRAM = np.array(
+    [[-2.0, 0.0, 0.0, 0.0], [0.0, -2.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]]
+)
 
 
 def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -30,8 +30,8 @@ like the published implementation's solver (DAQP, primal tolerance 1e-6) does.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,6 +51,7 @@ def solve_exact(
     unom: tuple[float, float],
     rows: list[tuple[float, float, float]],
     *,
+    box: float | None = None,
     tol: float = 1e-12,
 ) -> tuple[float, float] | None:
     """Exact minimiser of ``|u - unom|^2`` s.t. ``ax ux + ay uy >= b`` for every row.
@@ -65,6 +66,8 @@ def solve_exact(
         unom: the point to project (m/s).
         rows: ``(ax, ay, b)`` half-planes ``a . u >= b``; rows with a = 0 must hold
             (b <= 0) or the problem is infeasible.
+        box: if given, also ``|u_x|, |u_y| <= box`` (m/s); the box-only optimum
+            (``unom`` clipped) is tried first.
         tol: feasibility slack allowed, relative to |a|.
     """
     x0, y0 = unom
@@ -76,6 +79,14 @@ def solve_exact(
                 return None
             continue
         live.append((ax / n, ay / n, b / n))
+    if box is not None:
+        cx, cy = min(max(x0, -box), box), min(max(y0, -box), box)
+        for ax, ay, b in live:
+            if ax * cx + ay * cy - b < -tol:
+                break
+        else:  # the optimum over the box alone meets every other row
+            return cx, cy
+        live += [(1.0, 0.0, -box), (-1.0, 0.0, -box), (0.0, 1.0, -box), (0.0, -1.0, -box)]
 
     def feasible(x: float, y: float) -> bool:
         for ax, ay, b in live:
@@ -83,14 +94,14 @@ def solve_exact(
                 return False
         return True
 
-    if feasible(x0, y0):
+    if box is None and feasible(x0, y0):
         return x0, y0
-    violated = [r for r in live if r[0] * x0 + r[1] * y0 - r[2] < 0.0]
-    for ax, ay, b in violated:
+    for ax, ay, b in live:
         t = b - (ax * x0 + ay * y0)
-        x, y = x0 + t * ax, y0 + t * ay
-        if feasible(x, y):
-            return x, y
+        if t > 0.0:  # violated by unom: projecting onto it is a candidate
+            x, y = x0 + t * ax, y0 + t * ay
+            if feasible(x, y):
+                return x, y
     m = len(live)
     for i in range(m):
         ax, ay, b = live[i]
@@ -115,8 +126,7 @@ def solve_exact(
 BACKENDS: tuple[str, ...] = ("osqp", "exact")
 
 
-@dataclass(frozen=True)
-class QpResult:
+class QpResult(NamedTuple):
     """Outcome of one solve.
 
     Attributes:
@@ -176,7 +186,6 @@ class CbfQp:
         self.bound = float(bound)
         self.backend = backend
         b = self.bound
-        self._box = [(1.0, 0.0, -b), (-1.0, 0.0, -b), (0.0, 1.0, -b), (0.0, -1.0, -b)]
         settings = _osqp.OSQPSettings()
         _osqp.osqp_set_default_settings(settings)
         settings.verbose = False
@@ -243,10 +252,10 @@ class CbfQp:
             if res.feasible:
                 return res
             iterations, osqp_status = res.iterations, res.osqp_status
-        rows = [(gx, gy, cbf_rhs), *self._box]
+        rows = [(gx, gy, cbf_rhs)]
         if cir is not None:
             rows.append((cir[0], cir[1], k_sts))
-        x = solve_exact(unom, rows)
+        x = solve_exact(unom, rows, box=b)
         if x is None:
             return QpResult(
                 False, math.nan, math.nan, "infeasible", "exact", iterations, osqp_status

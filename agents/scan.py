@@ -14,13 +14,12 @@ ray invalid) is *bad*: the filter then commands zero and says why in its record.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class ScanReading:
+class ScanReading(NamedTuple):
     """What a scan says.
 
     Attributes:
