@@ -79,6 +79,18 @@ class SegmentGrid:
             table[k, : len(c)] = c
         self.table = table
 
+    @property
+    def segments(self) -> np.ndarray:
+        """(S, 4) the segments, ``[ax, ay, bx, by]`` (m)."""
+        return self._segments
+
+    @segments.setter
+    def segments(self, value: np.ndarray) -> None:
+        self._segments = value
+        self._a = value[:, :2].copy()
+        self._e = value[:, 2:] - value[:, :2]
+        self._inv_l2 = 1.0 / np.maximum(np.einsum("ij,ij->i", self._e, self._e), 1e-300)
+
     def near(
         self, points: np.ndarray, radius: float | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -100,13 +112,17 @@ class SegmentGrid:
             empty = np.empty(0, dtype=np.intp)
             return empty, empty, np.empty(0)
         nx, ny = self.shape
-        c = np.floor((pts - self.origin) / self.cell).astype(np.intp)
-        cx = np.clip(c[:, 0], 0, nx - 1)
-        cy = np.clip(c[:, 1], 0, ny - 1)
-        cand = self.table[cx * ny + cy]  # (R, W)
+        c = ((pts - self.origin) * (1.0 / self.cell)).astype(np.intp)  # floor for >= 0
+        c = np.minimum(np.maximum(c, 0), (nx - 1, ny - 1))
+        cand = self.table[c[:, 0] * ny + c[:, 1]]  # (R, W)
         pi, slot = np.nonzero(cand >= 0)
         si = cand[pi, slot]
-        d = _pair_distances(pts[pi], self.segments[si])
+        ap = pts[pi] - self._a[si]
+        e = self._e[si]
+        t = (ap[:, 0] * e[:, 0] + ap[:, 1] * e[:, 1]) * self._inv_l2[si]
+        t = np.minimum(np.maximum(t, 0.0), 1.0)[:, None]
+        off = ap - t * e
+        d = np.sqrt(off[:, 0] * off[:, 0] + off[:, 1] * off[:, 1])
         keep = d <= r
         return pi[keep], si[keep], d[keep]
 
@@ -212,86 +228,123 @@ def cast(
         (R, rays) float32 ranges (m) in ``[0, max_range]``.
     """
     o = np.asarray(origins, dtype=float).reshape(-1, 2)
+    circ = np.asarray(circles, dtype=float).reshape(-1, 3)
+    pi, si, _, segs = near_segments(o, segments, max_range)
+    cp, ci = near_circles(o, circ, max_range, skip_circle)
+    return cast_pairs(
+        o,
+        headings,
+        rays=rays,
+        max_range=max_range,
+        segment_origin=pi,
+        segments=segs[si],
+        circle_origin=cp,
+        circles=circ[ci],
+    )
+
+
+def cast_pairs(
+    origins: np.ndarray,
+    headings: np.ndarray,
+    *,
+    rays: int,
+    max_range: float,
+    segment_origin: np.ndarray,
+    segments: np.ndarray,
+    circle_origin: np.ndarray,
+    circles: np.ndarray,
+) -> np.ndarray:
+    """Like :func:`cast`, with the candidates already picked (no culling here).
+
+    Args:
+        origins: (R, 2) ray origins (m); headings: (R,) (rad).
+        segment_origin: (P,) origin index of each candidate segment.
+        segments: (P, 4) the candidate segments ``[ax, ay, bx, by]`` (m).
+        circle_origin: (Q,) origin index of each candidate circle.
+        circles: (Q, 3) the candidate circles ``[cx, cy, r]`` (m).
+
+    Returns:
+        (R, rays) float32 ranges (m) in ``[0, max_range]``.
+    """
+    o = np.asarray(origins, dtype=float).reshape(-1, 2)
     th = np.asarray(headings, dtype=float).reshape(-1)
     n = o.shape[0]
     out = np.full(n * rays, max_range, dtype=float)
+    p, q = len(segment_origin), len(circle_origin)
+    if p + q == 0:
+        return out.reshape(n, rays).astype(np.float32)
     cos_j, sin_j = ray_directions(rays)
-    ch, sh = np.cos(th), np.sin(th)
-    keys, ranges = [], []
+    # Every point involved (segment ends a and b, circle centres) relative to its origin,
+    # rotated into the origin's frame, where ray j is at angle j * 2 pi / rays.
+    owner = np.concatenate([segment_origin, segment_origin, circle_origin])
+    rel = np.concatenate([segments[:, :2], segments[:, 2:], circles[:, :2]]) - o[owner]
+    c, s = np.cos(th)[owner], np.sin(th)[owner]
+    lx = c * rel[:, 0] + s * rel[:, 1]
+    ly = c * rel[:, 1] - s * rel[:, 0]
+    angle = np.arctan2(ly, lx)
+    # Angular window of each candidate: between a segment's ends (< pi), or a circle's
+    # centre +- its half-width (everything when the origin is inside it).
+    sweep = (angle[p : 2 * p] - angle[:p] + math.pi) % (2 * math.pi) - math.pi
+    cx, cy, rho = lx[2 * p :], ly[2 * p :], circles[:, 2]
+    d2 = cx * cx + cy * cy
+    outside = d2 > rho * rho
+    half = np.where(
+        outside, np.arcsin(np.minimum(rho / np.sqrt(np.maximum(d2, 1e-300)), 1.0)), math.pi
+    )
+    start = np.concatenate(
+        [np.where(sweep >= 0, angle[:p], angle[p : 2 * p]), angle[2 * p :] - half]
+    )
+    span = np.concatenate([np.abs(sweep), 2 * half])
+    item, j, split = _ray_windows(start, span, rays, first=p)
+    cj, sj = cos_j[j], sin_j[j]
+    t = np.empty(len(j))
 
-    pi, si, _, segs = near_segments(o, segments, max_range)
-    if pi.size:
-        # End points relative to the origin, rotated into its frame (ray j at j * 2 pi / rays).
-        rel = segs[si].reshape(-1, 2, 2) - o[pi, None, :]
-        c, s = ch[pi, None], sh[pi, None]
-        local_x = c * rel[:, :, 0] + s * rel[:, :, 1]  # (P, 2): a and b
-        local_y = c * rel[:, :, 1] - s * rel[:, :, 0]
-        ax, ay = local_x[:, 0], local_y[:, 0]
-        ex, ey = local_x[:, 1] - ax, local_y[:, 1] - ay
-        # Only rays towards the part of the segment inside the range disc can hit it.
-        qa = ex * ex + ey * ey
-        qb = ax * ex + ay * ey
-        qc = ax * ax + ay * ay - max_range * max_range
-        root = np.sqrt(np.maximum(qb * qb - qa * qc, 0.0))
-        s_lo = np.clip((-qb - root) / qa, 0.0, 1.0)
-        s_hi = np.clip((-qb + root) / qa, 0.0, 1.0)
-        a1 = np.arctan2(ay + s_lo * ey, ax + s_lo * ex)
-        a2 = np.arctan2(ay + s_hi * ey, ax + s_hi * ex)
-        sweep = (a2 - a1 + math.pi) % (2 * math.pi) - math.pi
-        rep, j = _ray_windows(np.where(sweep >= 0, a1, a2), np.abs(sweep), rays)
-        cj, sj = cos_j[j], sin_j[j]
-        px, py, qx, qy = ax[rep], ay[rep], ex[rep], ey[rep]
-        # Ray t*d meets a + u*e: t = (a x e)/(d x e), u = (a x d)/(d x e).
+    if p:  # ray t*d meets a + u*e: t = (a x e)/(d x e), u = (a x d)/(d x e)
+        k = item[:split]
+        ax, ay = lx[:p], ly[:p]
+        ex, ey = lx[p : 2 * p] - ax, ly[p : 2 * p] - ay
+        a_cross_e = (ax * ey - ay * ex)[k]
+        px, py, qx, qy = ax[k], ay[k], ex[k], ey[k]
+        dc, ds = cj[:split], sj[:split]
         with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / (cj * qy - sj * qx)
-            t = (px * qy - py * qx) * inv
-            u = (px * sj - py * cj) * inv
-        t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf
-        keys.append(pi[rep] * rays + j)
-        ranges.append(t)
+            inv = 1.0 / (dc * qy - ds * qx)
+            ts = a_cross_e * inv
+            u = (px * ds - py * dc) * inv
+        ts[~((ts >= 0) & (u >= 0) & (u <= 1))] = np.inf
+        t[:split] = ts
 
-    cp, ci = near_circles(o, circles, max_range, skip_circle)
-    if cp.size:
-        circ = np.asarray(circles, dtype=float).reshape(-1, 3)[ci]
-        rx, ry = circ[:, 0] - o[cp, 0], circ[:, 1] - o[cp, 1]
-        c, s = ch[cp], sh[cp]
-        lx, ly = c * rx + s * ry, c * ry - s * rx
-        d = np.hypot(lx, ly)
-        q = d * d - circ[:, 2] ** 2  # > 0 when the origin is outside
-        outside = q > 0
-        half = np.where(
-            outside, np.arcsin(np.minimum(circ[:, 2] / np.maximum(d, 1e-300), 1.0)), math.pi
-        )
-        rep, j = _ray_windows(np.arctan2(ly, lx) - half, 2 * half, rays)
-        b = cos_j[j] * lx[rep] + sin_j[j] * ly[rep]  # projection of the centre on the ray
-        qr = q[rep]
-        disc = b * b - qr
+    if q:  # |t d - c| = rho: t = b -+ sqrt(b^2 - (|c|^2 - rho^2)), b = d . c
+        k = item[split:] - p
+        b = cj[split:] * cx[k] + sj[split:] * cy[k]
+        qk = (d2 - rho * rho)[k]
+        disc = b * b - qk
         root = np.sqrt(np.maximum(disc, 0.0))
         # From outside: the near crossing, if ahead. From inside: the far crossing.
-        t = np.where(outside[rep], b - root, b + root)
-        t[~((disc >= 0) & (t >= 0))] = np.inf
-        keys.append(cp[rep] * rays + j)
-        ranges.append(t)
+        tc = np.where(outside[k], b - root, b + root)
+        tc[~((disc >= 0) & (tc >= 0))] = np.inf
+        t[split:] = tc
 
-    if keys:
-        np.minimum.at(out, np.concatenate(keys), np.concatenate(ranges))
+    np.minimum.at(out, owner[np.concatenate([item[:split], item[split:] + p])] * rays + j, t)
     np.minimum(out, max_range, out=out)
     return out.reshape(n, rays).astype(np.float32)
 
 
-def _ray_windows(start: np.ndarray, span: np.ndarray, rays: int) -> tuple[np.ndarray, np.ndarray]:
+def _ray_windows(
+    start: np.ndarray, span: np.ndarray, rays: int, *, first: int = 0
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Rays whose angle ``j * 2 pi / rays`` may fall in ``[start, start + span]`` (rad), per item.
 
-    Returns ``(item, j)``, flat (E,) arrays listing every (item, ray) pair; one ray of
-    margin on each side, never more than ``rays`` rays per item.
+    Returns ``(item, j, split)``: flat (E,) arrays listing every (item, ray) pair in item
+    order, and the number of pairs belonging to the ``first`` items. One ray of margin on
+    each side, never more than ``rays`` rays per item.
     """
     step = 2 * math.pi / rays
-    j0 = np.floor((start - 1e-9) / step).astype(np.intp)
-    count = np.minimum(np.floor((span + 2e-9) / step).astype(np.intp) + 2, rays)
+    j0 = np.floor((start - 1e-9) * (1 / step)).astype(np.intp)
+    count = np.minimum((span * (1 / step) + 2e-9 / step).astype(np.intp) + 2, rays)
+    ends = np.cumsum(count)
     item = np.repeat(np.arange(count.size), count)
-    first = np.cumsum(count) - count
-    j = (np.repeat(j0 - first, count) + np.arange(item.size)) % rays
-    return item, j
+    j = (np.repeat(j0 - (ends - count), count) + np.arange(item.size)) % rays
+    return item, j, int(ends[first - 1]) if first else 0
 
 
 def min_per_row(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from world.lidar import SegmentGrid, cast, min_per_row
+from world.lidar import SegmentGrid, cast_pairs, min_per_row
 from world.scenario import ROBOT_RADIUS, Scenario
 
 #: A look-ahead point this close to its goal (m) counts as having reached it.
@@ -134,6 +134,7 @@ class Sim:
             raise ValueError(f"lidar_noise must be a finite number >= 0 m, got {lidar_noise}")
         self.scenario = scenario
         self.limits = limits or Limits()
+        self._limits = np.array([self.limits.v_max, self.limits.omega_max])
         self.lidar_noise = float(lidar_noise)
         self.names: tuple[str, ...] = tuple(r.name for r in scenario.robots)
         self.n = len(self.names)
@@ -186,9 +187,15 @@ class Sim:
         self._pending: list[Event] = []
         self._goals = np.array([r.goal for r in self.scenario.robots], dtype=float).reshape(-1, 2)
         self._pose = np.array([r.start for r in self.scenario.robots], dtype=float).reshape(-1, 3)
-        self._stats = [RobotStats() for _ in range(self.n)]
+        self._obstacle_contacts = np.zeros(self.n, dtype=np.int64)
+        self._robot_contacts = np.zeros(self.n, dtype=np.int64)
+        self._min_clearance = np.full(self.n, math.inf)
+        self._path_length = np.zeros(self.n)
+        self._reached_at = np.full(self.n, math.nan)
+        # Discs the LiDAR and the clearance see: static ones, then one per robot body.
+        self._discs = np.vstack([self._static_circles, np.zeros((self.n, 3))])
+        self._discs[len(self._static_circles) :, 2] = ROBOT_RADIUS
         self._scans: np.ndarray | None = None
-        self._clearance = np.full(self.n, math.inf)
         self._observe(np.zeros(self.n))
 
     def _add_static(self, shape: pymunk.Shape, obstacle: int) -> None:
@@ -209,19 +216,24 @@ class Sim:
         Raises:
             ValueError: ``commands`` does not have shape (R, 2).
         """
-        cmd = np.array(commands, dtype=float, copy=True)
+        cmd = np.array(commands, dtype=float)
         if cmd.shape != (self.n, 2):
             raise ValueError(f"commands must have shape ({self.n}, 2) [v, omega], got {cmd.shape}")
         bad = ~np.isfinite(cmd).all(axis=1)
-        cmd[bad] = 0.0
-        lim = np.array([self.limits.v_max, self.limits.omega_max])
+        if bad.any():
+            cmd[bad] = 0.0
+        lim = self._limits
         clamped = (np.abs(cmd) > lim).any(axis=1)
-        np.clip(cmd, -lim, lim, out=cmd)
+        if clamped.any():
+            np.clip(cmd, -lim, lim, out=cmd)
         th = self._pose[:, 2]
-        vx = cmd[:, 0] * np.cos(th)
-        vy = cmd[:, 0] * np.sin(th)
+        v = cmd[:, 0]
         for body, bvx, bvy, w in zip(
-            self._bodies, vx.tolist(), vy.tolist(), cmd[:, 1].tolist(), strict=True
+            self._bodies,
+            (v * np.cos(th)).tolist(),
+            (v * np.sin(th)).tolist(),
+            cmd[:, 1].tolist(),
+            strict=True,
         ):
             body.velocity = (bvx, bvy)
             body.angular_velocity = w
@@ -239,8 +251,8 @@ class Sim:
             events[k] = Event(e.kind, e.robot, e.other, e.position, self.time)
         old = self._pose[:, :2].copy()
         self._read_poses()
-        moved = np.hypot(*(self._pose[:, :2] - old).T)
-        events += self._observe(moved)
+        step = self._pose[:, :2] - old
+        events += self._observe(np.sqrt(step[:, 0] * step[:, 0] + step[:, 1] * step[:, 1]))
         self._pending = []
         return StepInfo(
             tick=self.tick, time=self.time, events=tuple(events), bad_command=bad, clamped=clamped
@@ -256,40 +268,36 @@ class Sim:
         self._scans = None
 
     def _observe(self, moved: np.ndarray) -> list[Event]:
-        """Update clearance, path length and goal records after the poses changed."""
-        events: list[Event] = []
-        self._clearance = self._compute_clearance()
-        la = self.lookahead_points()
-        near_goal = np.hypot(*(la - self._goals).T) <= GOAL_TOLERANCE
-        for i, st in enumerate(self._stats):
-            st.path_length += float(moved[i])
-            if self._clearance[i] < st.min_clearance:
-                st.min_clearance = float(self._clearance[i])
-            if near_goal[i] and st.reached_at is None:
-                st.reached_at = self.time
-                pos = (float(self._pose[i, 0]), float(self._pose[i, 1]))
-                events.append(Event("goal_reached", i, "", pos, self.time))
-        return events
-
-    def _compute_clearance(self) -> np.ndarray:
-        """(R,) clearance (m): body surface to nearest wall, disc or other body."""
+        """After the poses changed: clearance, LiDAR candidates, path length, goals reached."""
         horizon = self.scenario.lidar.range
         p = self._pose[:, :2]
         best = np.full(self.n, horizon)
-        pi, _, dist = self._grid.near(p, horizon)
+        pi, si, dist = self._grid.near(p, horizon)
         if pi.size:
             min_per_row(best, pi, dist)
-        circ = self._static_circles
-        if len(circ):
-            d = np.hypot(p[:, 0:1] - circ[None, :, 0], p[:, 1:2] - circ[None, :, 1])
-            np.minimum(best, (d - circ[None, :, 2]).min(axis=1), out=best)
-        if self.n > 1:
-            dx = p[:, 0:1] - p[None, :, 0]
-            dy = p[:, 1:2] - p[None, :, 1]
-            d = np.sqrt(dx * dx + dy * dy)
-            np.fill_diagonal(d, np.inf)
-            np.minimum(best, d.min(axis=1) - ROBOT_RADIUS, out=best)
-        return np.minimum(best, horizon) - ROBOT_RADIUS
+        discs = self._discs
+        discs[len(self._static_circles) :, :2] = p
+        dx = p[:, 0:1] - discs[None, :, 0]
+        dy = p[:, 1:2] - discs[None, :, 1]
+        rim = np.sqrt(dx * dx + dy * dy) - discs[None, :, 2]  # (R, C + R), m
+        rim[np.arange(self.n), self._skip] = np.inf  # not its own body
+        np.minimum(best, rim.min(axis=1), out=best)
+        self._clearance = best - ROBOT_RADIUS
+        cp, ci = np.nonzero(np.abs(rim) <= horizon)  # discs whose rim the LiDAR may reach
+        self._candidates = (pi, si, cp, ci)
+        self._scans = None
+        np.minimum(self._min_clearance, self._clearance, out=self._min_clearance)
+        self._path_length += moved
+        la = self.lookahead_points() - self._goals
+        near = (la[:, 0] * la[:, 0] + la[:, 1] * la[:, 1] <= GOAL_TOLERANCE**2) & np.isnan(
+            self._reached_at
+        )
+        events: list[Event] = []
+        for i in np.flatnonzero(near).tolist():
+            self._reached_at[i] = self.time
+            pos = (float(self._pose[i, 0]), float(self._pose[i, 1]))
+            events.append(Event("goal_reached", i, "", pos, self.time))
+        return events
 
     # ---- pymunk callbacks -----------------------------------------------------
 
@@ -314,11 +322,10 @@ class Sim:
         for i, other, shape in self._keys(arbiter):
             touching = self._touch.setdefault((i, other), set())
             if not touching:
-                st = self._stats[i]
                 if other.startswith("obstacles["):
-                    st.obstacle_contacts += 1
+                    self._obstacle_contacts[i] += 1
                 else:
-                    st.robot_contacts += 1
+                    self._robot_contacts[i] += 1
                 if points:
                     a, b = points[0].point_a, points[0].point_b
                     pos = (float(a.x + b.x) / 2, float(a.y + b.y) / 2)
@@ -363,7 +370,16 @@ class Sim:
 
     def stats(self) -> list[RobotStats]:
         """Per-robot records so far (copies), in robot order."""
-        return [RobotStats(**vars(s)) for s in self._stats]
+        return [
+            RobotStats(
+                obstacle_contacts=int(self._obstacle_contacts[i]),
+                robot_contacts=int(self._robot_contacts[i]),
+                min_clearance=float(self._min_clearance[i]),
+                path_length=float(self._path_length[i]),
+                reached_at=None if math.isnan(self._reached_at[i]) else float(self._reached_at[i]),
+            )
+            for i in range(self.n)
+        ]
 
     def scans(self) -> np.ndarray:
         """(R, rays) float32 LiDAR ranges (m) at the current poses.
@@ -373,17 +389,16 @@ class Sim:
         """
         if self._scans is None:
             lidar = self.scenario.lidar
-            p = self._pose
-            robots = np.column_stack([p[:, :2], np.full(self.n, ROBOT_RADIUS)])
-            circles = np.vstack([self._static_circles, robots])
-            ranges = cast(
-                p[:, :2],
-                p[:, 2],
+            pi, si, cp, ci = self._candidates  # picked by _observe at these poses
+            ranges = cast_pairs(
+                self._pose[:, :2],
+                self._pose[:, 2],
                 rays=lidar.rays,
                 max_range=lidar.range,
-                segments=self._grid,
-                circles=circles,
-                skip_circle=self._skip,
+                segment_origin=pi,
+                segments=self._grid.segments[si],
+                circle_origin=cp,
+                circles=self._discs[ci],
             )
             if self.lidar_noise > 0:
                 hit = ranges < lidar.range
@@ -405,7 +420,7 @@ class Sim:
         if not np.isfinite(goal).all():
             raise ValueError(f"goal of robot {i} must be 2 finite numbers (m), got {xy!r}")
         self._goals[i] = goal
-        self._stats[i].reached_at = None
+        self._reached_at[i] = math.nan
 
     def set_pose(self, i: int, pose: tuple[float, float, float] | np.ndarray) -> None:
         """Teleport robot ``i`` to ``(x, y, heading)`` (m, m, rad); not added to its path."""
@@ -423,6 +438,7 @@ class Sim:
 
     def summary(self) -> dict[str, object]:
         """JSON-ready per-robot records and totals (robot-robot contacts counted per pair)."""
+        stats = self.stats()
         robots = {
             name: {
                 "obstacle_contacts": s.obstacle_contacts,
@@ -431,11 +447,11 @@ class Sim:
                 "path_length": s.path_length,
                 "reached_at": s.reached_at,
             }
-            for name, s in zip(self.names, self._stats, strict=True)
+            for name, s in zip(self.names, stats, strict=True)
         }
-        obstacle = sum(s.obstacle_contacts for s in self._stats)
-        pairs = sum(s.robot_contacts for s in self._stats) // 2
-        reached = [s.reached_at for s in self._stats]
+        obstacle = sum(s.obstacle_contacts for s in stats)
+        pairs = sum(s.robot_contacts for s in stats) // 2
+        reached = [s.reached_at for s in stats]
         return {
             "time": self.time,
             "robots": robots,
@@ -443,5 +459,5 @@ class Sim:
             "obstacle_contacts": obstacle,
             "robot_contacts": pairs,
             "all_reached_at": None if None in reached else max(reached),  # type: ignore[type-var]
-            "min_clearance": min((s.min_clearance for s in self._stats), default=math.inf),
+            "min_clearance": min((s.min_clearance for s in stats), default=math.inf),
         }
