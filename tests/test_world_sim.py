@@ -204,3 +204,12 @@ def test_lidar_noise_is_seeded_and_leaves_no_return_readings_alone():
     exact = Sim(s).scans()
     assert np.array_equal(a, b) and not np.array_equal(a, exact)
     assert np.array_equal(a[exact == np.float32(0.5)], exact[exact == np.float32(0.5)])
+
+
+def test_reset_without_a_seed_repeats_the_constructor_seed_noise():
+    sim = Sim(scenario([((0.7, 0.0, 0.0), (0.0, 0.0))], WALL), lidar_noise=0.01, seed=5)
+    first = sim.scans().copy()
+    sim.reset()
+    assert np.array_equal(sim.scans(), first)
+    sim.reset(seed=6)
+    assert not np.array_equal(sim.scans(), first)

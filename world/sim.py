@@ -119,7 +119,7 @@ class Sim:
         limits: command limits (clamped beyond).
         lidar_noise: standard deviation (m) of Gaussian noise added to LiDAR
             returns (not to ``max_range`` readings); 0 for exact scans.
-        seed: default seed of :meth:`reset` (noise generator).
+        seed: seed of the LiDAR noise, used by :meth:`reset` unless it is given another.
     """
 
     def __init__(
@@ -142,17 +142,19 @@ class Sim:
         self._static_circles = scenario.circles()
         self._grid = SegmentGrid(self._segments, radius=scenario.lidar.range)
         self._skip = len(self._static_circles) + np.arange(self.n)
-        self.reset(seed)
+        self._default_seed = seed
+        self.reset()
 
     # ---- lifecycle ----------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> None:
         """Put every robot back at its start, zero the clock and the records.
 
-        ``seed`` seeds the LiDAR noise (irrelevant when ``lidar_noise`` is 0).
+        ``seed`` seeds the LiDAR noise (irrelevant when ``lidar_noise`` is 0); None
+        means the seed given to the constructor.
         """
-        self.seed = seed
-        self._rng = np.random.default_rng(seed)
+        self.seed = self._default_seed if seed is None else seed
+        self._rng = np.random.default_rng(self.seed)
         self.tick = 0
         self.time = 0.0
         space = pymunk.Space()
