@@ -122,6 +122,13 @@ def test_goal_reached_records_the_first_time_the_lookahead_point_is_near():
     assert reached.time == pytest.approx(1.96) and sim.stats()[0].reached_at == reached.time
 
 
+def test_all_reached_waits_for_the_last_robot():
+    sim = Sim(scenario([((0.0, 0.0, 0.0), (0.1, 0.0)), ((0.0, 1.0, 0.0), (0.5, 1.0))]))
+    assert not sim.all_reached() and sim.reached_times()[0] == 0.0
+    drive(sim, [[0.0, 0.0], [0.2, 0.0]], 100)
+    assert sim.all_reached() and sim.reached_times()[1] == pytest.approx(1.96)
+
+
 def test_set_goal_starts_the_reach_time_over():
     sim = Sim(scenario([((0.0, 0.0, 0.0), (0.1, 0.0))]))
     assert sim.stats()[0].reached_at == 0.0

@@ -383,6 +383,14 @@ class Sim:
             for i in range(self.n)
         ]
 
+    def reached_times(self) -> np.ndarray:
+        """(R,) time (s) each look-ahead point first came near its goal; NaN if not yet."""
+        return self._reached_at.copy()
+
+    def all_reached(self) -> bool:
+        """Whether every robot has reached its goal (cheap; for per-tick checks)."""
+        return not np.isnan(self._reached_at).any()
+
     def scans(self) -> np.ndarray:
         """(R, rays) float32 LiDAR ranges (m) at the current poses.
 
