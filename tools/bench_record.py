@@ -24,8 +24,21 @@ from collections.abc import Iterable, Iterator
 from typing import Any
 
 import numpy as np
+import zenoh
 
+from schemas import codec
+from schemas.keys import (
+    clock_msg,
+    header,
+    point_msg,
+    pose_msg,
+    robot_key,
+    scan_msg,
+    world_key,
+)
+from schemas.messages import FilterRecord, StaticMap
 from tools.recorder import LogWriter, Recorder, seq_attachment
+from tools.zenoh_conf import make_config
 
 TARGET_RATE = 20_000
 
@@ -36,10 +49,8 @@ TRAP = [
 ]  # fmt: skip
 
 
-def static_map(robots: list[str], goals: list[tuple[float, float]]) -> object:
+def static_map(robots: list[str], goals: list[tuple[float, float]]) -> StaticMap:
     """A StaticMap with the trap polygon, ``robots`` and their ``goals`` (m)."""
-    from schemas.keys import header
-    from schemas.messages import StaticMap
 
     pts = np.asarray(TRAP, dtype=np.float64)
     segs = np.concatenate([pts, np.roll(pts, -1, axis=0)], axis=1).ravel()
@@ -65,9 +76,6 @@ def synthetic_run(
     a 360-ray scan and a filter record. Robot i drives from (-1.2, 0.2 i) around a
     half circle to (1.2, 0.2 i); k_cir rises to 1 (held) while it goes round.
     """
-    from schemas import codec
-    from schemas.keys import clock_msg, header, point_msg, pose_msg, robot_key, scan_msg, world_key
-    from schemas.messages import FilterRecord
 
     names = [f"tb{i}" for i in range(robots)]
     goals = [(1.2, 0.2 * i) for i in range(robots)]
@@ -108,8 +116,6 @@ def scan_pose_traffic(
     n: int, *, prefix: str = "zencbf", robots: int = 4
 ) -> list[tuple[str, bytes]]:
     """``n`` (key, payload) pairs: scans and poses of ``robots`` robots, alternating."""
-    from schemas import codec
-    from schemas.keys import pose_msg, robot_key, scan_msg
 
     out: list[tuple[str, bytes]] = []
     rng = np.random.default_rng(0)
@@ -151,7 +157,6 @@ def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> No
     Publishers block rather than drop (CongestionControl.BLOCK): the point is to measure
     and test what the recorder sustains, not what a congested publisher throws away.
     """
-    import zenoh
 
     block = zenoh.CongestionControl.BLOCK
     publishers: dict[str, Any] = {}
@@ -168,9 +173,6 @@ def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> No
 
 def bench_zenoh(traffic: list[tuple[str, bytes]], path: str) -> tuple[float, int]:
     """(messages per second received and written, messages lost) over a loopback router."""
-    import zenoh
-
-    from tools.zenoh_conf import make_config
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     with (

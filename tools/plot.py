@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from schemas import codec
+from schemas.keys import parse_key
 from tools.mcap_read import LogReader, McapLogError
 from tools.recorder import METADATA_NAME, recorded_prefix
 
@@ -126,8 +128,6 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     Raises :class:`tools.mcap_read.McapLogError` if the file is unreadable, and
     ValueError if it holds no zencbf messages at all (a foreign MCAP).
     """
-    from schemas import codec
-    from schemas.keys import parse_key
 
     reader = LogReader(path)
     rows: dict[str, dict[str, list[list[float]]]] = {}

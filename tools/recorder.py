@@ -30,11 +30,15 @@ import struct
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
 from mcap.writer import CompressionType, Writer
+
+from schemas import codec, messages
+from schemas.definitions import message_def, ros2msg_definition
+from schemas.keys import message_type_for_topic, parse_key
 
 #: channel of the derived world -> robot transforms; a leading "/" keeps it out of the
 #: Zenoh key space, so replay never republishes it
@@ -50,6 +54,7 @@ DEFAULT_FLUSH_INTERVAL = 0.25
 _SEQ = struct.Struct("<Q")
 _STAMP_LE = struct.Struct("<iI")
 _STAMP_BE = struct.Struct(">iI")
+_STAMP_LEADERS = {"std_msgs/msg/Header", "builtin_interfaces/msg/Time"}
 
 
 # -- accounting ----------------------------------------------------------------------------
@@ -127,36 +132,10 @@ def format_stats(stats: Mapping[str, TopicStats]) -> str:
 # -- schemas and stamps --------------------------------------------------------------------
 
 
-def _default_type_for_key(prefix: str, key: str) -> tuple[str, str, str]:
-    """(robot or "world", topic, ROS 2 type name) of a zencbf key; raises on a foreign key."""
-    from schemas.keys import message_type_for_topic, parse_key
-
-    robot, topic = parse_key(prefix, key)
-    return robot, topic, message_type_for_topic(topic)
-
-
-def _default_definition(type_name: str) -> str:
-    from schemas.definitions import ros2msg_definition
-
-    return ros2msg_definition(type_name)
-
-
-def is_stamped(definition: str) -> bool:
-    """Whether the message's first field is a Header or a Time (its stamp leads the CDR)."""
-    for line in definition.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        field_type = line.split()[0]
-        return field_type in {
-            "std_msgs/Header",
-            "Header",
-            "std_msgs/msg/Header",
-            "builtin_interfaces/Time",
-            "builtin_interfaces/msg/Time",
-            "time",
-        }
-    return False
+def leads_with_stamp(type_name: str) -> bool:
+    """Whether the type's first field is a Header or a Time (its stamp leads the CDR)."""
+    fields = message_def(type_name).fields
+    return bool(fields) and not fields[0].is_array and fields[0].type in _STAMP_LEADERS
 
 
 def cdr_stamp_ns(payload: bytes) -> int | None:
@@ -180,7 +159,6 @@ def tf_from_pose(robot: str, payload: bytes) -> bytes:
     ``payload`` is a CDR geometry_msgs/msg/PoseStamped; the transform has the pose's stamp,
     parent frame = the pose's frame ("world" when empty) and child frame = ``robot``.
     """
-    from schemas import codec, messages
 
     pose = codec.decode(POSE_TYPE, payload)
     header = pose.header
@@ -224,10 +202,8 @@ class LogWriter:
     ``prefix`` added. ``chunk_size`` in bytes (uncompressed), ``flush_interval`` in
     seconds: the longest time a written message may stay in memory. ``derive_tf``: write
     a TFMessage on :data:`TF_TOPIC` for every pose (until a TFMessage arrives on the wire,
-    which makes derived ones redundant). ``type_for_key(prefix, key) ->
-    (robot, topic, type name)`` and ``definition(type name) -> ros2msg text`` default to
-    :mod:`schemas`; a key ``type_for_key`` rejects is not written, but counted in
-    :attr:`unrecognised` and reported once on stderr.
+    which makes derived ones redundant). A key outside the layout of :mod:`schemas.keys`
+    is not written, but counted in :attr:`unrecognised` and reported once on stderr.
     """
 
     def __init__(
@@ -240,8 +216,6 @@ class LogWriter:
         compression: str = "zstd",
         flush_interval: float = DEFAULT_FLUSH_INTERVAL,
         derive_tf: bool = True,
-        type_for_key: Callable[[str, str], tuple[str, str, str]] = _default_type_for_key,
-        definition: Callable[[str], str] = _default_definition,
     ) -> None:
         if chunk_size <= 0 or chunk_size > 64 * 1024 * 1024:
             raise ValueError(f"chunk_size must be in (0, 64 MiB], got {chunk_size}")
@@ -251,8 +225,6 @@ class LogWriter:
         self.prefix = prefix
         self.derive_tf = derive_tf
         self.flush_interval_ns = int(flush_interval * 1e9)
-        self._type_for_key = type_for_key
-        self._definition = definition
         parent = os.path.dirname(os.path.abspath(self.path))
         os.makedirs(parent, exist_ok=True)
         self._file = open(self.path, "wb")
@@ -286,8 +258,7 @@ class LogWriter:
     def _schema_id(self, type_name: str) -> int:
         schema_id = self._schemas.get(type_name)
         if schema_id is None:
-            text = self._definition(type_name)
-            data = text.encode()
+            data = ros2msg_definition(type_name).encode()
             self._reserve(9 + 2 + 4 + len(type_name.encode()) + 4 + 7 + 4 + len(data))
             schema_id = self._writer.register_schema(type_name, "ros2msg", data)
             self._schemas[type_name] = schema_id
@@ -299,16 +270,16 @@ class LogWriter:
         except KeyError:
             pass
         try:
-            robot, topic, type_name = self._type_for_key(self.prefix, key)
-            definition = self._definition(type_name)
-        except Exception as exc:  # a foreign key on our prefix: say so once, keep counting
+            robot, topic = parse_key(self.prefix, key)
+            type_name = message_type_for_topic(topic)
+        except ValueError as exc:  # a foreign key on our prefix: say so once, keep counting
             print(f"recorder: not recording {key!r}: {exc}", file=sys.stderr)
             self._channels[key] = None
             return None
         schema_id = self._schema_id(type_name)
         channel_id = self._register_channel(key, schema_id, {"robot": robot, "topic": topic})
         channel = _Channel(
-            channel_id, is_stamped(definition), robot, type_name, TopicStats(key, type_name)
+            channel_id, leads_with_stamp(type_name), robot, type_name, TopicStats(key, type_name)
         )
         self._channels[key] = channel
         return channel
