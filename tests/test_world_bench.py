@@ -1,0 +1,13 @@
+"""`zencbf bench world`: runs and reports JSON (speed targets are checked by hand, not here)."""
+
+from __future__ import annotations
+
+import json
+
+from tools.cli import main
+
+
+def test_bench_world_reports_json(capsys):
+    assert main(["bench", "world", "--robots", "4", "--steps", "5", "--warmup", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["robots"] == 4 and out["p99_ms"] >= out["median_ms"] > 0
