@@ -93,6 +93,8 @@ def load_step_file(path: str | Path, *, variant: str = "ce-cbf-paper") -> StepFi
     path = Path(path)
     if not path.is_file():
         raise StepFileError(f"{path}: no such file")
+    if not zipfile.is_zipfile(path):
+        raise StepFileError(f"{path}: not a NumPy .npz archive (not a zip file)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
