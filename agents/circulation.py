@@ -29,7 +29,7 @@ def circulation_coefficient(
     nu = math.hypot(unom_x, unom_y)
     ng = math.hypot(grad_x, grad_y)
     if nu > 0.0 and ng > 0.0:
-        cos_psi = -(unom_x * grad_x + unom_y * grad_y) / (nu * ng)
+        cos_psi = -((unom_x / nu) * (grad_x / ng) + (unom_y / nu) * (grad_y / ng))
     else:
         cos_psi = 0.0
     z = a * (cos_psi / max(h, b) - 1.0 / h_c0)

@@ -238,6 +238,8 @@ class SafetyFilter:
             local = self._gp(rel, reading.ranges * reading.ranges, lx - sx, ly - sy)
             h = local.h
             ghx, ghy = local.grad
+            if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
+                return self._refuse("bad_scan", "the GP of this scan is not finite")
             points = rel.take(local.kept, axis=0)
             points += (sx, sy)
 
