@@ -17,7 +17,16 @@ import math
 
 import numpy as np
 
-__all__ = ["SegmentGrid", "cast", "min_per_row", "near_circles", "near_segments", "ray_directions"]
+__all__ = [
+    "SegmentGrid",
+    "cast",
+    "cast_pairs",
+    "min_per_row",
+    "near_circles",
+    "near_segments",
+    "ray_directions",
+    "segment_distances",
+]
 
 
 def ray_directions(rays: int) -> tuple[np.ndarray, np.ndarray]:
@@ -45,6 +54,7 @@ class SegmentGrid:
         if radius <= 0:
             raise ValueError(f"radius must be > 0 m, got {radius}")
         self.segments = segs
+        self._a, self._e, self._inv_l2 = _segment_terms(segs)
         self.radius = float(radius)
         self.cell = float(cell) if cell is not None else self.radius / 2.0
         if segs.shape[0] == 0:
@@ -70,7 +80,7 @@ class SegmentGrid:
             )
             ix, iy = ix.ravel(), iy.ravel()
             centres = lo + (np.stack([ix, iy], axis=1) + 0.5) * self.cell
-            near = _point_segment_distances(centres, seg[None, :])[:, 0] <= reach
+            near = segment_distances(centres, seg[None, :])[:, 0] <= reach
             for k in (ix[near] * ny + iy[near]).tolist():
                 cells[k].append(s)
         width = max(1, max(len(c) for c in cells))
@@ -78,18 +88,6 @@ class SegmentGrid:
         for k, c in enumerate(cells):
             table[k, : len(c)] = c
         self.table = table
-
-    @property
-    def segments(self) -> np.ndarray:
-        """(S, 4) the segments, ``[ax, ay, bx, by]`` (m)."""
-        return self._segments
-
-    @segments.setter
-    def segments(self, value: np.ndarray) -> None:
-        self._segments = value
-        self._a = value[:, :2].copy()
-        self._e = value[:, 2:] - value[:, :2]
-        self._inv_l2 = 1.0 / np.maximum(np.einsum("ij,ij->i", self._e, self._e), 1e-300)
 
     def near(
         self, points: np.ndarray, radius: float | None = None
@@ -117,31 +115,33 @@ class SegmentGrid:
         cand = self.table[c[:, 0] * ny + c[:, 1]]  # (R, W)
         pi, slot = np.nonzero(cand >= 0)
         si = cand[pi, slot]
-        ap = pts[pi] - self._a[si]
-        e = self._e[si]
-        t = (ap[:, 0] * e[:, 0] + ap[:, 1] * e[:, 1]) * self._inv_l2[si]
-        t = np.minimum(np.maximum(t, 0.0), 1.0)[:, None]
-        off = ap - t * e
-        d = np.sqrt(off[:, 0] * off[:, 0] + off[:, 1] * off[:, 1])
+        d = _distances(pts[pi] - self._a[si], self._e[si], self._inv_l2[si])
         keep = d <= r
         return pi[keep], si[keep], d[keep]
 
 
-def _pair_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance (m) from ``points[k]`` (P, 2) to ``segments[k]`` (P, 4); shape (P,)."""
-    a = segments[:, :2]
-    ab = segments[:, 2:] - a
-    ap = points - a
-    length2 = np.einsum("ij,ij->i", ab, ab)
-    t = np.einsum("ij,ij->i", ap, ab) / np.where(length2 > 0, length2, 1.0)
-    np.clip(t, 0.0, 1.0, out=t)
-    return np.hypot(ap[:, 0] - t * ab[:, 0], ap[:, 1] - t * ab[:, 1])
+def _segment_terms(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start points a (S, 2), directions e = b - a (S, 2) and 1 / |e|^2 (S,) of (S, 4) segments."""
+    a = segments[:, :2].copy()
+    e = segments[:, 2:] - a
+    return a, e, 1.0 / np.maximum(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1], 1e-300)
 
 
-def _point_segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """All distances (m) from (R, 2) points to (S, 4) segments; shape (R, S)."""
-    r, s = points.shape[0], segments.shape[0]
-    return _pair_distances(np.repeat(points, s, axis=0), np.tile(segments, (r, 1))).reshape(r, s)
+def _distances(ap: np.ndarray, e: np.ndarray, inv_l2: np.ndarray) -> np.ndarray:
+    """Point-segment distances (m) from ``ap = p - a`` (P, 2), e (P, 2) and 1 / |e|^2 (P,)."""
+    t = np.minimum(np.maximum((ap[:, 0] * e[:, 0] + ap[:, 1] * e[:, 1]) * inv_l2, 0.0), 1.0)
+    off = ap - t[:, None] * e
+    return np.sqrt(off[:, 0] * off[:, 0] + off[:, 1] * off[:, 1])
+
+
+def segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """All distances (m) from (R, 2) points to (S, 4) segments ``[ax, ay, bx, by]``; (R, S)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    segs = np.asarray(segments, dtype=float).reshape(-1, 4)
+    r, s = pts.shape[0], segs.shape[0]
+    a, e, inv_l2 = _segment_terms(segs)
+    ap = (pts[:, None, :] - a[None, :, :]).reshape(-1, 2)
+    return _distances(ap, np.tile(e, (r, 1)), np.tile(inv_l2, r)).reshape(r, s)
 
 
 def near_segments(
@@ -163,7 +163,7 @@ def near_segments(
     if segs.shape[0] == 0 or pts.shape[0] == 0:
         empty = np.empty(0, dtype=np.intp)
         return empty, empty, np.empty(0), segs
-    dist = _point_segment_distances(pts, segs)
+    dist = segment_distances(pts, segs)
     pi, si = np.nonzero(dist <= radius)
     return pi, si, dist[pi, si], segs
 
@@ -350,7 +350,7 @@ def _ray_windows(
 def min_per_row(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
     """In place ``out[rows[k]] = min(out[rows[k]], values[k])``; ``rows`` (P,) sorted, non-empty.
 
-    ``values`` is (P,) for a 1-D ``out`` or (P, W) for an (R, W) ``out``.
+    ``out`` is (R,) and ``values`` (P,), or (R, W) and (P, W).
     """
     starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
     per_row = np.minimum.reduceat(values, starts, axis=0)

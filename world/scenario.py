@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from world.lidar import segment_distances
+
 #: Radius of every robot body (m).
 ROBOT_RADIUS = 0.1
 #: Robot and scenario names must match this.
@@ -100,7 +102,7 @@ class Polygon:
 
     def distance(self, xy: tuple[float, float]) -> float:
         """Distance (m) from ``xy`` to the outline."""
-        return float(point_segment_distance(np.asarray(xy, float), self.segments()).min())
+        return float(segment_distances(np.asarray([xy], float), self.segments()).min())
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ class Segment:
 
     def distance(self, xy: tuple[float, float]) -> float:
         """Distance (m) from ``xy`` to the wall."""
-        return float(point_segment_distance(np.asarray(xy, float), self.segments())[0])
+        return float(segment_distances(np.asarray([xy], float), self.segments())[0, 0])
 
 
 Obstacle = Polygon | Circle | Segment
@@ -261,16 +263,6 @@ class Scenario:
 
 def _stack(parts: list[np.ndarray], width: int) -> np.ndarray:
     return np.vstack(parts) if parts else np.empty((0, width))
-
-
-def point_segment_distance(point: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance (m) from ``point`` (2,) to each of ``segments`` (K, 4); shape (K,)."""
-    a = segments[:, :2]
-    ab = segments[:, 2:] - a
-    ap = point - a
-    length2 = np.einsum("ij,ij->i", ab, ab)
-    t = np.clip(np.einsum("ij,ij->i", ap, ab) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
-    return np.hypot(*(ap - t[:, None] * ab).T)
 
 
 # ---------------------------------------------------------------------------

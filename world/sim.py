@@ -138,9 +138,8 @@ class Sim:
         self.lidar_noise = float(lidar_noise)
         self.names: tuple[str, ...] = tuple(r.name for r in scenario.robots)
         self.n = len(self.names)
-        self._segments = scenario.segments()
         self._static_circles = scenario.circles()
-        self._grid = SegmentGrid(self._segments, radius=scenario.lidar.range)
+        self._grid = SegmentGrid(scenario.segments(), radius=scenario.lidar.range)
         self._skip = len(self._static_circles) + np.arange(self.n)
         self._default_seed = seed
         self.reset()
