@@ -69,7 +69,8 @@ class StepRecord:
     """What the filter did in one step (units: m, m/s, rad/s; h dimensionless).
 
     ``k_cir``/``k_sts`` are diagnostic only for ``cbf-qp`` (no circulation row).
-    ``points`` are the kept GP training points (N, 2), world frame.
+    ``points`` are the kept GP training points (N, 2), world frame, and ``beta`` (N,)
+    their GP weights: ``agents.gp.evaluate(points, beta, queries, ...)`` is h anywhere.
     ``solve_time_us`` is the wall time of the whole step.
     """
 
@@ -90,12 +91,14 @@ class StepRecord:
     n_detected: int = 0
     n_invalid: int = 0
     u_cir: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    beta: np.ndarray = field(default_factory=lambda: np.zeros(0))
     qp_iterations: int = 0
     qp_solver: str = ""
     solve_time_us: float = 0.0
 
 
 _NO_POINTS = np.zeros((0, 2))
+_NO_BETA = np.zeros(0)
 
 
 class SafetyFilter:
@@ -232,12 +235,14 @@ class SafetyFilter:
             h, ghx, ghy = 1.0, 0.0, 0.0
             k_cir, k_sts = -1.0, -p.speed_limit
             points = _NO_POINTS
+            beta = _NO_BETA
             status = "no_obstacle"
         else:
             rel = self._table.offsets(reading, sth)
             local = self._gp(rel, reading.ranges * reading.ranges, lx - sx, ly - sy)
             h = local.h
             ghx, ghy = local.grad
+            beta = local.beta
             if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
                 return self._refuse("bad_scan", "the GP of this scan is not finite")
             points = rel.take(local.kept, axis=0)
@@ -295,6 +300,7 @@ class SafetyFilter:
             n_detected=n_detected,
             n_invalid=reading.n_invalid,
             u_cir=vectors[3],
+            beta=beta,
             qp_iterations=iterations,
             qp_solver=qp_solver,
         )

@@ -13,9 +13,12 @@ prior mean 1, every kept point labelled -1 (target -2 about the mean), noise
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from agents.params import FilterParams
 
 try:  # the gufunc behind np.linalg.solve, without its ~3 us of Python-level checks
     from numpy.linalg._umath_linalg import solve1 as _solve1
@@ -160,6 +163,17 @@ def fit(
         sigma_y=sigma_y,
     )
     return GpSafety(points.copy(), beta, length_scale, sigma_f, robot_radius)
+
+
+def fit_params(points: np.ndarray, params: FilterParams) -> GpSafety:
+    """:func:`fit` with the GP parameters of an :class:`agents.params.FilterParams`."""
+    return fit(
+        points,
+        length_scale=params.gp_length_scale,
+        sigma_f=params.gp_sigma_f,
+        sigma_y=params.gp_sigma_y,
+        robot_radius=params.robot_radius,
+    )
 
 
 def evaluate(

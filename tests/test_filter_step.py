@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from agents import gp
 from agents.filter import SafetyFilter
 from agents.nominal import nominal_input
 from agents.params import VARIANTS, FilterParams
@@ -178,3 +179,14 @@ def test_reset_restores_the_initial_behaviour():
 def test_records_time_the_step():
     _, rec = make().step(wall_scan(), POSE, GOAL)
     assert rec.solve_time_us > 0.0
+
+
+def test_record_points_and_beta_reproduce_h_at_the_lookahead_point():
+    p = FilterParams()
+    _, rec = SafetyFilter(p).step(wall_scan(0.25), (0.0, 0.1, 0.4), GOAL)
+    look = np.array([[0.06 * math.cos(0.4), 0.1 + 0.06 * math.sin(0.4)]])
+    h = gp.evaluate(
+        rec.points, rec.beta, look, length_scale=p.gp_length_scale, robot_radius=p.robot_radius
+    )
+    assert h[0] == pytest.approx(rec.h, abs=1e-9)
+    assert gp.fit_params(rec.points, p).h(look)[0] == pytest.approx(rec.h, abs=1e-9)
