@@ -7,8 +7,11 @@ answers) and ``<prefix>/<robot>/filter`` (the filter record). It never receives
 another robot's data. While it runs it holds the liveliness token
 ``<prefix>/<robot>/agent``, so the world knows it is there.
 
-It answers every pose it receives, using the latest scan (and the pose that scan was
-taken from) and the latest goal. Without a goal or a scan yet it commands zero. When
+It answers the newest pose it receives, with the latest goal and the latest scan (and the
+pose that scan was taken from). Zenoh keeps order per key but not across keys, so a pose
+whose scan is due (one ``scan_time`` after the last scan) waits for that scan, and a pose
+waits for the first goal; after ``input_wait`` seconds without them it is answered anyway
+(with the last scan, or with zero when there is no scan or goal at all). When
 no pose has arrived for ``--world-timeout`` seconds it says so once and goes on
 waiting; it resumes as soon as a world publishes again.
 
@@ -75,6 +78,10 @@ def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> Fil
     )
 
 
+def _ns(t: Time) -> int:
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
 class AgentNode:
     """The Zenoh side of one robot: inputs in, filter, command out."""
 
@@ -89,6 +96,7 @@ class AgentNode:
         max_range: float = 0.5,
         goal: tuple[float, float] | None = None,
         world_timeout: float = 2.0,
+        input_wait: float = 0.5,
         stop: threading.Event | None = None,
     ) -> None:
         keys.validate_robot_name(robot)
@@ -98,9 +106,14 @@ class AgentNode:
         self.goal = goal
         self.world_timeout = world_timeout
         self.stop = stop or threading.Event()
+        self.input_wait = input_wait
         self._scan: np.ndarray | None = None
-        self._scan_stamp: tuple[int, int] | None = None
+        self._scan_ns: int | None = None
+        self._scan_period_ns = 0
         self._scan_pose: tuple[float, float, float] | None = None
+        self._pose_msg: PoseStamped | None = None
+        self._pose_since = 0.0
+        self.stale_scans = 0
         self._last_pose_wall = time.monotonic()
         self._world_missing = False
         self._warned: set[str] = set()
@@ -120,39 +133,79 @@ class AgentNode:
             self._warned.add(kind)
             print(f"agent {self.robot}: dropped a malformed {kind}: {exc}", file=sys.stderr)
 
+    def _say_once(self, kind: str, message: str) -> None:
+        if kind not in self._warned:
+            self._warned.add(kind)
+            print(f"agent {self.robot}: {message}", file=sys.stderr)
+
     def handle(self, tag: str, payload: bytes) -> None:
-        """Take one input; answer a pose with a command."""
+        """Take one input; answer the waiting pose as soon as what it needs is there."""
         try:
             if tag == "scan":
                 msg = decode(LaserScan, payload)
-                self._scan = msg.ranges
-                self._scan_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-                self._scan_pose = None
+                t_ns = _ns(msg.header.stamp)
+                if self._scan_ns is None or t_ns > self._scan_ns:
+                    self._scan, self._scan_ns = msg.ranges, t_ns
+                    self._scan_pose = None
+                    if msg.scan_time > 0 and math.isfinite(msg.scan_time):
+                        self._scan_period_ns = int(round(msg.scan_time * 1e9))
             elif tag == "goal":
-                msg = decode(PointStamped, payload)
-                xy = point_xy(msg)
+                xy = point_xy(decode(PointStamped, payload))
                 if all(math.isfinite(c) for c in xy):
                     self.goal = xy
             elif tag == "pose":
                 msg = decode(PoseStamped, payload)
-                self._answer(msg)
+                self._pose_msg = msg  # only the newest pose is answered
+                self._pose_since = time.monotonic()
+                self._last_pose_wall = self._pose_since
+                if self._world_missing:
+                    self._world_missing = False
+                    print(f"agent {self.robot}: world is back", file=sys.stderr)
         except DecodeError as exc:
             self._drop(tag, exc)
+            return
+        self._try_answer()
 
-    def _answer(self, pose_msg: PoseStamped) -> None:
-        self._last_pose_wall = time.monotonic()
-        if self._world_missing:
-            self._world_missing = False
-            print(f"agent {self.robot}: world is back", file=sys.stderr)
-        pose = pose_xy_yaw(pose_msg)
-        stamp = pose_msg.header.stamp
-        if self._scan is not None and self._scan_pose is None:
-            # The scan was taken at the pose with the same stamp (the world sends the scan
-            # first); a scan whose pose never came is taken from the current pose.
+    def _waiting_for(self, t_ns: int) -> str | None:
+        """What the pose stamped ``t_ns`` still lacks: "goal", "scan" or None.
+
+        Zenoh keeps order per key, not across keys, so the scan of a tick may arrive
+        after its pose: a scan is due at the pose's stamp when one scan period has
+        passed since the last scan (half a millisecond of slack for float stamps).
+        """
+        if self.goal is None:
+            return "goal"
+        if self._scan_ns is None:
+            return "scan"
+        if self._scan_period_ns and t_ns >= self._scan_ns + self._scan_period_ns - 500_000:
+            return "scan"
+        return None
+
+    def _try_answer(self, *, force: bool = False) -> None:
+        msg = self._pose_msg
+        if msg is None:
+            return
+        stamp = msg.header.stamp
+        lacking = self._waiting_for(_ns(stamp))
+        if lacking is not None and not force:
+            return
+        self._pose_msg = None
+        pose = pose_xy_yaw(msg)
+        if self._scan_ns is not None and self._scan_pose is None:
+            # The pose stamped like the scan is where it was taken from; a scan whose
+            # pose never came (joined late) is taken from the current pose.
             self._scan_pose = pose
-        if self.goal is None or self._scan is None:
+        if lacking == "goal" or self._scan is None:
+            self._say_once(
+                f"no-{lacking}", f"no {lacking} after {self.input_wait} s; commanding zero"
+            )
             self._cmd.put(self._twist(stamp, 0.0, 0.0))
             return
+        if lacking == "scan":
+            self.stale_scans += 1
+            self._say_once(
+                "stale", f"scan due at t={stamp.to_sec():.3f} s missing; using the last one"
+            )
         (v, w), rec = self.filter.step(self._scan, pose, self.goal, scan_pose=self._scan_pose)
         self._cmd.put(self._twist(stamp, v, w))
         self._rec.put(filter_record_msg(self.robot, stamp, self._rec.seq, rec))
@@ -166,20 +219,17 @@ class AgentNode:
     def run(self) -> None:
         """Serve until ``stop`` is set."""
         while not self.stop.is_set():
-            item = self.inbox.get(timeout=0.1)
-            if item is None:
-                if (
-                    not self._world_missing
-                    and time.monotonic() - self._last_pose_wall > self.world_timeout
-                ):
-                    self._world_missing = True
-                    print(
-                        f"agent {self.robot}: no pose for {self.world_timeout} s; "
-                        "waiting for a world",
-                        file=sys.stderr,
-                    )
+            item = self.inbox.get(timeout=0.05)
+            if item is not None:
+                self.handle(item.tag, item.payload)
                 continue
-            self.handle(item.tag, item.payload)
+            now = time.monotonic()
+            if self._pose_msg is not None and now - self._pose_since > self.input_wait:
+                self._try_answer(force=True)
+            if not self._world_missing and now - self._last_pose_wall > self.world_timeout:
+                self._world_missing = True
+                self._say_once("world", f"no pose for {self.world_timeout} s; waiting for a world")
+                self._warned.discard("world")
 
 
 def _parse_goal(text: str) -> tuple[float, float]:

@@ -42,6 +42,11 @@ class SeqPublisher:
         self._pub.put(data, attachment=_SEQ.pack(self.seq))
         self.seq += 1
 
+    @property
+    def matched(self) -> bool:
+        """True when some subscriber matches this key (Zenoh's matching status)."""
+        return bool(self._pub.matching_status.matching)
+
     def undeclare(self) -> None:
         self._pub.undeclare()
 

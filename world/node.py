@@ -289,20 +289,31 @@ class WorldNode:
         """Lockstep start: wait until every robot's agent is live (or ``wait_agents`` s)."""
         deadline = time.monotonic() + self.opt.wait_agents
         last_static = -math.inf
-        while not self.stop.is_set() and not all(b.live for b in self.book.values()):
+        while not self.stop.is_set() and not all(self.ready(n) for n in self.names):
             now = time.monotonic()
             if now >= deadline:
-                missing = [n for n, b in self.book.items() if not b.live]
+                missing = [n for n in self.names if not self.ready(n)]
                 print(f"world: starting without agents for {missing}", file=sys.stderr)
                 return
             if now - last_static > 0.5:
                 self.publish_static()
                 last_static = now
-            item = self.inbox.get(timeout=min(0.1, deadline - now))
+            item = self.inbox.get(timeout=min(0.02, deadline - now))
             if item is not None:
                 self._handle(item, None)
         # Let the agents' subscriptions settle at the router before tick 0.
         self.publish_static()
+
+    def ready(self, robot: str) -> bool:
+        """The robot's agent is live and subscribed to its scan, pose and goal keys.
+
+        Zenoh routes a put only to subscriptions the publisher already knows of, so an
+        agent whose token is visible but whose subscriptions are not yet matched would
+        miss observations; lockstep waits only for ready agents.
+        """
+        if not self.book[robot].live:
+            return False
+        return all(self._pub[(robot, t)].matched for t in ("scan", "pose", "goal"))
 
     def _all_reached(self) -> bool:
         return all(s.reached_at is not None for s in self.sim.stats())
@@ -346,7 +357,7 @@ class WorldNode:
     def _lockstep_tick(self, timeout: float) -> None:
         stamp = _stamp_key(self.publish_observations())
         self._cmds[:] = 0.0
-        pending = {n for n, b in self.book.items() if b.live}
+        pending = {n for n in self.names if self.ready(n)}
         deadline = time.monotonic() + timeout
         while pending:
             left = deadline - time.monotonic()

@@ -1,0 +1,63 @@
+"""``zencbf run``: exit codes, summary fields, determinism, and clean shutdown."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.stack import run_summary, zencbf
+
+pytestmark = pytest.mark.stack
+
+SUMMARY_KEYS = {"scenario", "variant", "success", "sim_s", "wall_s", "robots"}
+ROBOT_KEYS = {
+    "name",
+    "reached",
+    "t_reach",
+    "min_clearance",
+    "contacts",
+    "path_length",
+    "circulation_s",
+}
+
+
+def test_summary_has_the_documented_fields(tmp_path):
+    code, s = run_summary(tmp_path, "headon2")
+    assert code == 0
+    assert SUMMARY_KEYS <= s.keys()
+    assert s["variant"] == "ce-cbf"
+    for r in s["robots"]:
+        assert ROBOT_KEYS <= r.keys()
+
+
+def test_lockstep_runs_are_deterministic(tmp_path):
+    _, first = run_summary(tmp_path / "a", "swap4", "--duration", "4")
+    _, second = run_summary(tmp_path / "b", "swap4", "--duration", "4")
+    strip = ("name", "min_clearance", "path_length", "circulation_s", "final_distance")
+    assert [{k: r[k] for k in strip} for r in first["robots"]] == [
+        {k: r[k] for k in strip} for r in second["robots"]
+    ]
+
+
+def test_duration_override_ends_the_run_in_simulated_time(tmp_path):
+    code, s = run_summary(tmp_path, "swap4", "--duration", "2")
+    assert code == 1  # nobody can reach within 2 s, so [expect] fails
+    assert s["sim_s"] == pytest.approx(2.0)
+
+
+def test_broken_scenario_file_is_refused_with_its_key_path(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        'name = "bad"\nduration = 5.0\n[[robots]]\nname = "tb0"\nstart = [0.0, 0.0]\n'
+        "goal = [1.0, 0.0]\n"
+    )
+    proc = zencbf("run", str(bad), "--quiet", "--no-record", "--runs-dir", str(tmp_path))
+    assert proc.returncode == 2
+    assert "robots[0].start" in proc.stderr
+
+
+def test_unknown_variant_is_refused_before_anything_starts(tmp_path):
+    proc = zencbf(
+        "run", "swap4", "--variant", "nope", "--quiet", "--no-record", "--runs-dir", str(tmp_path)
+    )
+    assert proc.returncode == 2
+    assert "variant" in proc.stderr
