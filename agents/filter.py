@@ -238,15 +238,15 @@ class SafetyFilter:
             beta = _NO_BETA
             status = "no_obstacle"
         else:
-            rel = self._table.offsets(reading, sth)
-            local = self._gp(rel, reading.ranges * reading.ranges, lx - sx, ly - sy)
+            directions = self._table.unit[reading.rays]
+            directions *= complex(math.cos(sth), math.sin(sth))
+            local = self._gp.from_rays(directions, reading.ranges, lx - sx, ly - sy)
             h = local.h
             ghx, ghy = local.grad
             beta = local.beta
             if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
                 return self._refuse("bad_scan", "the GP of this scan is not finite")
-            points = rel.take(local.kept, axis=0)
-            points += (sx, sy)
+            points = local.points + (sx, sy)
 
             dist = math.hypot(px - gxg, py - gyg)
             state = self.hold_state

@@ -235,12 +235,14 @@ class LocalSafety(NamedTuple):
 
     Attributes:
         kept: (N,) indices of the kept input points, increasing.
+        points: (N, 2) the kept points (m), in the input's frame.
         beta: (N,) GP weights.
         h: safety value at the query point.
         grad: (gx, gy), grad h at the query point (per m).
     """
 
     kept: np.ndarray
+    points: np.ndarray
     beta: np.ndarray
     h: float
     grad: tuple[float, float]
@@ -276,6 +278,7 @@ class LidarSafety:
         rows = (self.capacity + 8) & ~7
         self._left = np.zeros((rows, 4))  # rows [x, y, |p|^2, 1]
         self._left[:, 3] = 1.0
+        self._left_xy = self._left.view(np.complex128)[:, 0]  # x + i y of every row
         self._d2 = np.zeros(rows * rows)
         self._near = np.zeros(rows * rows, dtype=bool)
         self._target = np.full(self.capacity, TARGET)
@@ -299,15 +302,47 @@ class LidarSafety:
         Returns:
             A :class:`LocalSafety`; with M == 0: nothing kept, h = 1, grad = (0, 0).
         """
-        m = points.shape[0]
+        m = self._check(len(points))
         if m == 0:
-            return LocalSafety(np.zeros(0, dtype=np.intp), np.zeros(0), 1.0, (0.0, 0.0))
-        if m > self.capacity:
-            raise ValueError(f"{m} points exceed the capacity {self.capacity} of this LidarSafety")
-        mp = (m + 8) & ~7  # the M points, the query, padding to whole bytes per row
-        left = self._left[:mp]
+            return self._nothing()
+        mp = (m + 8) & ~7
+        left = self._left
         left[:m, :2] = points
         left[:m, 2] = sq_norms
+        return self._evaluate(m, mp, qx, qy)
+
+    def from_rays(
+        self, directions: np.ndarray, ranges: np.ndarray, qx: float, qy: float
+    ) -> LocalSafety:
+        """The same for LiDAR returns at ``ranges * directions`` from the origin.
+
+        Args:
+            directions: (M,) complex unit vectors ``cos a + i sin a`` of each return's
+                world-frame angle a, in ray order.
+            ranges: (M,) float64 ranges (m).
+            qx, qy: the query point (m), relative to the scan origin.
+        """
+        m = self._check(len(ranges))
+        if m == 0:
+            return self._nothing()
+        mp = (m + 8) & ~7
+        np.multiply(directions, ranges, out=self._left_xy[:m])
+        np.multiply(ranges, ranges, out=self._left[:m, 2])
+        return self._evaluate(m, mp, qx, qy)
+
+    def _check(self, m: int) -> int:
+        if m > self.capacity:
+            raise ValueError(f"{m} points exceed the capacity {self.capacity} of this LidarSafety")
+        return m
+
+    @staticmethod
+    def _nothing() -> LocalSafety:
+        nothing = np.zeros(0, dtype=np.intp)
+        return LocalSafety(nothing, np.zeros((0, 2)), np.zeros(0), 1.0, (0.0, 0.0))
+
+    def _evaluate(self, m: int, mp: int, qx: float, qy: float) -> LocalSafety:
+        """Rows 0..m-1 of the left buffer hold [x, y, |p|^2, 1]; mp = m + 1 rounded up to 8."""
+        left = self._left[:mp]
         left[m, :3] = (qx, qy, qx * qx + qy * qy)
         d2 = self._d2[: mp * mp].reshape(mp, mp)
         # [x, y, |p|^2, 1] . [-2x, -2y, 1, |p|^2] = |a|^2 + |b|^2 - 2 a.b for every pair
@@ -336,11 +371,16 @@ class LidarSafety:
         k.ravel()[:: n + 2] = self._s2 + self._noise  # diagonal: k(x, x) + sigma_y^2
         beta = _solve(k[:n, :n], self._target[:n])
         w = k[n, :n] * beta
+        rows = left.take(ext[:n], axis=0)
         # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
-        sx, sy, _, sw = (w @ left.take(ext[:n], axis=0)).tolist()
+        sx, sy, _, sw = (w @ rows).tolist()
         il = self._inv_l2 * self._s2
         return LocalSafety(
-            ext[:n], beta, self._s2 * sw + self._offset, ((sx - qx * sw) * il, (sy - qy * sw) * il)
+            ext[:n],
+            rows[:, :2],
+            beta,
+            self._s2 * sw + self._offset,
+            ((sx - qx * sw) * il, (sy - qy * sw) * il),
         )
 
 
