@@ -177,7 +177,7 @@ class CbfQp:
     """
 
     def __init__(
-        self, *, bound: float, backend: str = "osqp", eps: float = 1e-10, max_iter: int = 200
+        self, *, bound: float, backend: str = "osqp", eps: float = 1e-10, max_iter: int = 100
     ) -> None:
         if not (math.isfinite(bound) and bound > 0.0):
             raise ValueError(f"bound must be a finite positive speed (m/s), got {bound!r}")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections import Counter
@@ -84,7 +85,9 @@ def main(args: argparse.Namespace) -> int:
         "p99_us": float(np.percentile(times, 99)),
         "mean_us": float(times.mean()),
         "max_us": float(times.max()),
+        "min_us": float(times.min()),
         "qp_solver_counts": dict(solvers),
+        "load_avg_1min": os.getloadavg()[0],  # other work on the machine inflates the times
     }
     if args.json:
         print(json.dumps(out))
@@ -95,8 +98,9 @@ def main(args: argparse.Namespace) -> int:
         )
         print(
             f"  median {out['median_us']:.1f} us  p99 {out['p99_us']:.1f} us  "
-            f"mean {out['mean_us']:.1f} us  max {out['max_us']:.1f} us"
+            f"mean {out['mean_us']:.1f} us  min {out['min_us']:.1f}  max {out['max_us']:.1f} us"
         )
+        print(f"  load average {out['load_avg_1min']:.2f} (other processes inflate the times)")
         print(
             "  answers by " + ", ".join(f"{k or 'none'}: {v}" for k, v in sorted(solvers.items()))
         )
