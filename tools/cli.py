@@ -20,7 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "agent": ("agents.node", "run one robot's filter as its own process"),
     "scenarios": ("tools.scenarios", "list the built-in scenarios"),
     "scenario": ("tools.scenario_gen", "print a generated scenario (e.g. a circle swap) as TOML"),
-    "verify-steps": ("tools.verify_steps", "replay a reference step-vector file through the filter"),
+    "verify-steps": ("tools.verify_steps", "replay a reference step-vector file open loop"),
     "bench": ("tools.bench", "benchmarks: filter step, world step, codec, recorder"),
     "record": ("tools.record", "record every message on the network into an MCAP file"),
     "recover": ("tools.recover", "rewrite the readable part of a broken MCAP into a complete one"),
@@ -49,7 +49,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         try:
             _add_command(sub, name)
         except ModuleNotFoundError as exc:
-            if only is not None or not exc.name or not exc.name.startswith(("tools", "world", "agents")):
+            ours = exc.name and exc.name.startswith(("tools", "world", "agents"))
+            if only is not None or not ours:
                 raise
             # A command whose module is not written yet is left out of the overview.
     return parser
