@@ -1,0 +1,115 @@
+"""``zencbf view [FILE.mcap]``: the browser viewer (viser), for a log or a live run.
+
+With FILE.mcap it replays the log (timeline, play/pause, speed); without, it shows the
+live run under ``--prefix`` on the Zenoh network (``--connect``), and a click on the
+floor sets the selected robot's goal. It serves on ``--host`` (127.0.0.1 by default)
+and ``--port``; viser moves to the next free port when that one is busy, so the URL
+printed (``viewer: http://HOST:PORT``) is the one actually served.
+
+``--start-time S`` and ``--paused`` open a replay at sim time S, stopped (scripts and
+screenshots use them). The viewer runs until Ctrl-C (or SIGTERM); live, it keeps
+showing the last state after the run ends.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import threading
+from typing import Any
+
+from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", nargs="?", metavar="FILE.mcap", help="replay this log")
+    parser.add_argument("--port", type=int, default=8080, help="HTTP port (8080; next free one)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (127.0.0.1)")
+    parser.add_argument(
+        "--start-time", type=float, metavar="S", help="replay: open at sim time S (s)"
+    )
+    parser.add_argument("--paused", action="store_true", help="replay: open paused")
+    parser.add_argument("--speed", type=float, default=1.0, help="replay: playback speed (1)")
+    parser.add_argument("--rate", type=float, default=15.0, help="scene updates per second (15)")
+    add_zenoh_arguments(parser)
+
+
+def _serve(args: argparse.Namespace) -> Any:
+    import viser
+
+    server = viser.ViserServer(host=args.host, port=args.port, label="zencbf", verbose=False)
+    print(f"viewer: http://{server.get_host()}:{server.get_port()}", flush=True)
+    return server
+
+
+def _wait(stop: threading.Event, viewer: Any) -> None:
+    def on_signal(*_: Any) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    viewer.run(stop)
+
+
+def main(args: argparse.Namespace) -> int:
+    from tools.mcap_read import McapLogError
+    from tools.viewer.app import Viewer
+
+    if args.rate <= 0 or args.speed <= 0:
+        print("error: --rate and --speed must be positive", file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    if args.file is not None:
+        from tools.viewer.log_source import load_log
+
+        try:
+            log = load_log(args.file)
+        except (McapLogError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        for problem in log.problems:
+            print(f"warning: {problem}", file=sys.stderr)
+        t0, t1 = log.state.time_span()
+        print(f"replay: {args.file}, {len(log.state.robots)} robots, sim {t0:.2f}-{t1:.2f} s")
+        server = _serve(args)
+        viewer = Viewer(
+            server,
+            log.state,
+            title=f"replay of {args.file}",
+            start_time=args.start_time,
+            paused=args.paused,
+            speed=args.speed,
+            rate_hz=args.rate,
+        )
+        try:
+            _wait(stop, viewer)
+        finally:
+            print(f"viewer: {viewer.stats.summary()}", file=sys.stderr)
+            with contextlib.suppress(Exception):
+                server.stop()
+        return 0
+
+    import zenoh
+
+    from tools.viewer.live_source import LiveSource
+
+    server = _serve(args)
+    conf = config_from_args(args)
+    endpoints = ", ".join(args.connect or ["tcp/127.0.0.1:7447"])
+    with zenoh.open(conf) as session, LiveSource(session, args.prefix) as live:
+        viewer = Viewer(
+            server,
+            live.state,
+            title=f"live {args.prefix} on {endpoints}",
+            live=live,
+            rate_hz=args.rate,
+        )
+        try:
+            _wait(stop, viewer)
+        finally:
+            print(f"viewer: {viewer.stats.summary()}", file=sys.stderr)
+            with contextlib.suppress(Exception):
+                server.stop()
+    return 0

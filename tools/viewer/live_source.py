@@ -1,0 +1,128 @@
+"""A live run on Zenoh, as a :class:`tools.viewer.model.RunState` that keeps up.
+
+The subscriber callback (Zenoh's thread) only files the raw payload: for the frequent
+keys (pose, scan, filter, clock) it overwrites the latest payload of that key; the rare
+ones (events, goals, map) are queued, every one. A background thread wakes ``rate_hz``
+times a second, decodes what was filed and ingests it. So the viewer decodes at most
+``rate_hz`` samples per robot and topic, whatever the run's rate, and never slows the
+publishers down (nothing blocks in the callback; the subscription is best effort for
+the viewer only).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from schemas import keys
+from schemas.bus import SeqPublisher
+from schemas.codec import decode
+from tools.viewer.model import RunState
+
+#: topics of which only the latest sample matters
+LATEST_ONLY: frozenset[str] = frozenset({"pose", "scan", "filter", "clock"})
+#: topics of which every sample matters
+EVERY: frozenset[str] = frozenset({"events", "goal", "map"})
+
+
+class LiveSource:
+    """Subscribes to ``<prefix>/**`` on ``session`` and keeps :attr:`state` current.
+
+    Use as a context manager, or call :meth:`start` and :meth:`close`.
+    """
+
+    def __init__(self, session: Any, prefix: str, *, rate_hz: float = 20.0) -> None:
+        self.session = session
+        self.prefix = keys.validate_prefix(prefix)
+        self.rate_hz = rate_hz
+        self.state = RunState(keep_heavy=2)
+        self._latest: dict[str, tuple[str, str, bytes]] = {}
+        self._queued: list[tuple[str, str, bytes]] = []
+        self._filed = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="viewer-decode", daemon=True)
+        self._sub: Any | None = None
+        self._goal_pubs: dict[str, SeqPublisher] = {}
+        self.received = 0
+        self.decoded = 0
+
+    def __enter__(self) -> LiveSource:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def start(self) -> None:
+        head = self.prefix + "/"
+
+        def on_sample(sample: Any) -> None:
+            key = str(sample.key_expr)
+            if not key.startswith(head):
+                return
+            parts = key[len(head) :].split("/")
+            if len(parts) != 2:
+                return
+            owner, topic = parts
+            if topic not in LATEST_ONLY and topic not in EVERY:
+                return
+            item = (owner, topic, sample.payload.to_bytes())
+            with self._filed:
+                self.received += 1
+                if topic in LATEST_ONLY:
+                    self._latest[key] = item
+                else:
+                    self._queued.append(item)
+
+        self._sub = self.session.declare_subscriber(keys.everything_key(self.prefix), on_sample)
+        self._thread.start()
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        while not self._stop.is_set():
+            t0 = time.monotonic()
+            self.drain()
+            self._stop.wait(max(0.0, period - (time.monotonic() - t0)))
+
+    def drain(self) -> int:
+        """Decode and ingest everything filed so far; return how many samples."""
+        with self._filed:
+            queued, self._queued = self._queued, []
+            latest, self._latest = self._latest, {}
+        items = queued + list(latest.values())
+        for owner, topic, payload in items:
+            if owner != keys.WORLD and not keys.is_valid_robot_name(owner):
+                continue
+            try:
+                msg = decode(keys.message_type_for_topic(topic), payload)
+            except Exception:  # a malformed sample: count it, keep going
+                self.state.undecodable += 1
+                continue
+            self.state.ingest(owner, topic, msg)
+            self.decoded += 1
+        return len(items)
+
+    def publish_goal(self, robot: str, x: float, y: float) -> None:
+        """Publish the goal (x, y) (m, world frame) of ``robot`` on its goal key.
+
+        The world adopts it (and republishes it); the robot's agent drives there.
+        """
+        pub = self._goal_pubs.get(robot)
+        if pub is None:
+            pub = self._goal_pubs[robot] = SeqPublisher(
+                self.session, keys.robot_key(self.prefix, robot, "goal")
+            )
+        pub.put(keys.point_msg(self.state.latest_time(), "world", float(x), float(y)))
+
+    def close(self) -> None:
+        """Stop the decoder thread and undeclare the subscription and publishers."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        if self._sub is not None:
+            self._sub.undeclare()
+            self._sub = None
+        for pub in self._goal_pubs.values():
+            pub.undeclare()
+        self._goal_pubs.clear()

@@ -1,0 +1,410 @@
+"""The 3-D scene of the viewer, seen top-down: map, robots, trails, LiDAR, contacts.
+
+Every kind of thing is one scene node (a point cloud or a set of line segments) whose
+arrays are replaced on each update, so the cost of an update does not grow with the
+number of nodes. The floor is the plane z = 0; things are drawn at small heights
+(``Z_*``) so that bodies lie over trails and trails over the heat map.
+
+Robot bodies are flat discs (unlit, exactly their state colour, see
+:data:`STATE_COLORS`); each robot's trail, goal and LiDAR returns are drawn in its own
+colour (:data:`ROBOT_COLORS`); contacts are dark red crosses where they happened.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from tools.viewer.heatmap import HeatGrid, heat_image
+from tools.viewer.model import ACTIVE, CIRCULATING, FREE, HOLDING, UNKNOWN, Snapshot
+
+#: body colour per filter state (RGB); the browser test looks for these pixels
+STATE_COLORS: dict[int, tuple[int, int, int]] = {
+    FREE: (30, 110, 235),
+    ACTIVE: (245, 160, 0),
+    CIRCULATING: (150, 60, 220),
+    HOLDING: (225, 20, 130),
+    UNKNOWN: (140, 140, 140),
+}
+#: per-robot colours (trail, goal, LiDAR returns), cycled
+ROBOT_COLORS: tuple[tuple[int, int, int], ...] = (
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+    (214, 39, 40),
+)
+OBSTACLE_COLOR = (60, 60, 70)
+CONTACT_COLOR = (150, 0, 0)
+
+Z_HEAT, Z_TRAIL, Z_SCAN, Z_GOAL, Z_BODY, Z_HEADING, Z_CONTACT = (
+    0.0005,
+    0.002,
+    0.004,
+    0.006,
+    0.010,
+    0.012,
+    0.020,
+)
+
+
+def robot_color(index: int) -> tuple[int, int, int]:
+    """The identity colour of the robot at ``index`` in name order."""
+    return ROBOT_COLORS[index % len(ROBOT_COLORS)]
+
+
+def _z(xy: np.ndarray, z: float) -> np.ndarray:
+    xy = np.asarray(xy, dtype=np.float32).reshape(-1, 2)
+    return np.column_stack((xy, np.full(len(xy), z, dtype=np.float32)))
+
+
+def _segments3(seg: np.ndarray, z: float) -> np.ndarray:
+    """(S, 4) [x0, y0, x1, y1] -> (S, 2, 3) at height z."""
+    seg = np.asarray(seg, dtype=np.float32).reshape(-1, 4)
+    out = np.empty((len(seg), 2, 3), dtype=np.float32)
+    out[:, 0, :2] = seg[:, :2]
+    out[:, 1, :2] = seg[:, 2:]
+    out[:, :, 2] = z
+    return out
+
+
+def disc_mesh(radius: float, *, n: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """A flat disc facing +z: vertices (n+1, 3), faces (n, 3) (counter-clockwise)."""
+    ang = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    verts = np.zeros((n + 1, 3), dtype=np.float32)
+    verts[1:, 0] = radius * np.cos(ang)
+    verts[1:, 1] = radius * np.sin(ang)
+    faces = np.array([(0, 1 + i, 1 + (i + 1) % n) for i in range(n)], dtype=np.uint32)
+    return verts, faces
+
+
+def triangulate(polygon: np.ndarray) -> np.ndarray:
+    """Ear-clipping triangulation of a simple polygon (V, 2) -> faces (V - 2, 3)."""
+    pts = np.asarray(polygon, dtype=float).reshape(-1, 2)
+    idx = list(range(len(pts)))
+    area = 0.5 * float(
+        np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
+    )
+    if area < 0:
+        idx.reverse()
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    faces: list[tuple[int, int, int]] = []
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(pts) ** 2:
+        guard += 1
+        for k in range(len(idx)):
+            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            a, b, c = pts[i0], pts[i1], pts[i2]
+            if cross(a, b, c) <= 1e-12:
+                continue  # reflex or degenerate corner
+            inside = False
+            for j in idx:
+                if j in (i0, i1, i2):
+                    continue
+                p = pts[j]
+                if cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                faces.append((i0, i1, i2))
+                idx.pop(k)
+                break
+        else:
+            break  # no ear found (self-intersecting input): give up on the rest
+    if len(idx) == 3:
+        faces.append((idx[0], idx[1], idx[2]))
+    return np.array(faces, dtype=np.uint32).reshape(-1, 3)
+
+
+def map_bounds(
+    static_map: Any, extra: np.ndarray | None = None
+) -> tuple[float, float, float, float]:
+    """(xmin, ymin, xmax, ymax) in m of the map's obstacles, goals and ``extra`` (K, 2)."""
+    pts = [np.zeros((0, 2))]
+    if static_map is not None:
+        pts.append(np.asarray(static_map.segments, dtype=float).reshape(-1, 2))
+        c = np.asarray(static_map.circles, dtype=float).reshape(-1, 3)
+        pts += [c[:, :2] - c[:, 2:3], c[:, :2] + c[:, 2:3]]
+        pts.append(np.asarray(static_map.polygon_points, dtype=float).reshape(-1, 2))
+        pts.append(np.asarray(static_map.robot_goals, dtype=float).reshape(-1, 2))
+    if extra is not None:
+        pts.append(np.asarray(extra, dtype=float).reshape(-1, 2))
+    allp = np.concatenate(pts)
+    allp = allp[np.all(np.isfinite(allp), axis=1)]
+    if not len(allp):
+        return -1.0, -1.0, 1.0, 1.0
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+class SceneView:
+    """The scene nodes of one viser server, updated from :class:`Snapshot` objects."""
+
+    def __init__(self, server: Any, *, robot_radius: float = 0.1) -> None:
+        self.server = server
+        self.scene = server.scene
+        self.radius = robot_radius
+        self._map_key: str | None = None
+        self._labels: dict[str, Any] = {}
+        self._heat: Any | None = None
+        self._names: list[str] = []
+        self.scene.set_up_direction("+z")
+        self.scene.configure_default_lights(enabled=True)
+        self.scene.world_axes.visible = False
+        self._bodies = self.scene.add_point_cloud(
+            "/robots/bodies",
+            np.zeros((1, 3), np.float32),
+            np.zeros((1, 3), np.uint8),
+            point_size=robot_radius,  # viser draws a point of size s as a disc of radius s
+            point_shape="circle",
+            point_shading="flat",
+            precision="float32",
+            visible=False,
+        )
+        self._heading = self._segments("/robots/heading", (255, 255, 255))
+        self._trails = self._segments("/robots/trails", (0, 0, 0))
+        self._goal_links = self._segments("/robots/goal_links", (0, 0, 0))
+        self._goals = self.scene.add_point_cloud(
+            "/robots/goals",
+            np.zeros((1, 3), np.float32),
+            np.zeros((1, 3), np.uint8),
+            point_size=0.04,
+            point_shape="diamond",
+            point_shading="flat",
+            precision="float32",
+            visible=False,
+        )
+        self._scan = self.scene.add_point_cloud(
+            "/robots/lidar",
+            np.zeros((1, 3), np.float32),
+            np.zeros((1, 3), np.uint8),
+            point_size=0.008,
+            point_shape="square",
+            point_shading="flat",
+            precision="float32",
+            visible=False,
+        )
+        self._contacts = self._segments("/contacts", CONTACT_COLOR)
+
+    def _segments(self, name: str, color: tuple[int, int, int]) -> Any:
+        return self.scene.add_line_segments(
+            name,
+            np.zeros((1, 2, 3), np.float32),
+            np.array(color, dtype=np.uint8),
+            thickness=0.012,
+            visible=False,
+        )
+
+    # ---- static ---------------------------------------------------------------------
+
+    def set_map(self, static_map: Any, *, starts: np.ndarray | None = None) -> tuple[float, ...]:
+        """Draw the map's obstacles and a floor grid; return its bounds (see :func:`map_bounds`)."""
+        if static_map is not None:
+            self.radius = float(static_map.robot_radius or self.radius)
+            self._bodies.point_size = self.radius
+        bounds = map_bounds(static_map, starts)
+        key = "" if static_map is None else static_map.scenario_toml
+        if key == self._map_key:
+            return bounds
+        self._map_key = key
+        xmin, ymin, xmax, ymax = bounds
+        pad = 0.5
+        w, h = xmax - xmin + 2 * pad, ymax - ymin + 2 * pad
+        self.scene.add_grid(
+            "/map/grid",
+            width=math.ceil(w),
+            height=math.ceil(h),
+            plane="xy",
+            cell_size=0.1,
+            section_size=1.0,
+            position=((xmin + xmax) / 2, (ymin + ymax) / 2, -0.002),
+            shadow_opacity=0.0,
+        )
+        if static_map is None:
+            return bounds
+        seg = np.asarray(static_map.segments, dtype=float).reshape(-1, 4)
+        if len(seg):
+            self.scene.add_line_segments(
+                "/map/segments",
+                _segments3(seg, 0.003),
+                np.array(OBSTACLE_COLOR, dtype=np.uint8),
+                thickness=0.025,
+            )
+        circles = np.asarray(static_map.circles, dtype=float).reshape(-1, 3)
+        for i, (cx, cy, r) in enumerate(circles):
+            v, f = disc_mesh(float(r))
+            self.scene.add_mesh_simple(
+                f"/map/circle_{i}", v, f, color=OBSTACLE_COLOR, position=(cx, cy, 0.001)
+            )
+        sizes = np.asarray(static_map.polygon_sizes, dtype=int)
+        flat = np.asarray(static_map.polygon_points, dtype=float).reshape(-1, 2)
+        start = 0
+        for i, n in enumerate(sizes):
+            poly = flat[start : start + n]
+            start += n
+            faces = triangulate(poly)
+            if len(faces):
+                verts = _z(poly, 0.001)
+                self.scene.add_mesh_simple(
+                    f"/map/polygon_{i}", verts, faces, color=(150, 150, 160), side="double"
+                )
+        return bounds
+
+    def set_camera_top_down(self, bounds: tuple[float, ...], *, client: Any | None = None) -> None:
+        """Look straight down on ``bounds`` (xmin, ymin, xmax, ymax) (m), +y up on screen."""
+        xmin, ymin, xmax, ymax = bounds
+        cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+        half = max(xmax - xmin, (ymax - ymin) * 1.6, 0.5) / 2 + 0.4
+        fov = math.radians(50.0)
+        height = half / math.tan(fov / 2)
+        if client is None:
+            cam = self.server.initial_camera
+            cam.up = (0.0, 1.0, 0.0)
+        else:
+            cam = client.camera
+            cam.up_direction = (0.0, 1.0, 0.0)
+        cam.fov = fov
+        cam.position = (cx, cy - 1e-3 * height, height)
+        cam.look_at = (cx, cy, 0.0)
+
+    # ---- dynamic --------------------------------------------------------------------
+
+    def update(self, snap: Snapshot, *, order: list[str]) -> None:
+        """Redraw robots, trails, goals, LiDAR returns and contacts from ``snap``.
+
+        ``order``: every robot name, fixing each one's identity colour.
+        """
+        index = {n: i for i, n in enumerate(order)}
+        robots = snap.robots
+        if robots:
+            pos = _z([(r.x, r.y) for r in robots], Z_BODY)
+            self._bodies.points = pos
+            self._bodies.colors = np.array([STATE_COLORS[r.state] for r in robots], np.uint8)
+            self._bodies.visible = True
+            head = np.array(
+                [
+                    (
+                        r.x,
+                        r.y,
+                        r.x + self.radius * math.cos(r.yaw),
+                        r.y + self.radius * math.sin(r.yaw),
+                    )
+                    for r in robots
+                ]
+            )
+            self._set_segments(self._heading, _segments3(head, Z_HEADING), None)
+        else:
+            self._bodies.visible = False
+            self._heading.visible = False
+        segs, cols = [], []
+        for r in robots:
+            if len(r.trail) >= 2:
+                s = np.column_stack((r.trail[:-1], r.trail[1:]))
+                segs.append(s)
+                cols.append(np.tile(robot_color(index.get(r.name, 0)), (len(s), 1)))
+        self._set_segments(
+            self._trails,
+            _segments3(np.concatenate(segs), Z_TRAIL) if segs else None,
+            np.concatenate(cols) if cols else None,
+            thickness=0.008,
+        )
+        with_goal = [r for r in robots if r.goal is not None]
+        if with_goal:
+            self._goals.points = _z([r.goal for r in with_goal], Z_GOAL)
+            self._goals.colors = np.array(
+                [robot_color(index.get(r.name, 0)) for r in with_goal], np.uint8
+            )
+            self._goals.visible = True
+            links = np.array([(r.x, r.y, r.goal[0], r.goal[1]) for r in with_goal])
+            link_cols = np.array([robot_color(index.get(r.name, 0)) for r in with_goal])
+            self._set_segments(self._goal_links, _segments3(links, Z_TRAIL), link_cols, 0.003)
+        else:
+            self._goals.visible = False
+            self._goal_links.visible = False
+        pts, pcols = [], []
+        for r in robots:
+            if len(r.returns):
+                pts.append(r.returns)
+                c = np.array(robot_color(index.get(r.name, 0))) * 0.7
+                pcols.append(np.tile(c.astype(np.uint8), (len(r.returns), 1)))
+        if pts:
+            self._scan.points = _z(np.concatenate(pts), Z_SCAN)
+            self._scan.colors = np.concatenate(pcols).astype(np.uint8)
+            self._scan.visible = True
+        else:
+            self._scan.visible = False
+        if len(snap.contacts):
+            d = 0.05
+            c = snap.contacts
+            x1 = np.column_stack((c[:, 0] - d, c[:, 1] - d, c[:, 0] + d, c[:, 1] + d))
+            x2 = np.column_stack((c[:, 0] - d, c[:, 1] + d, c[:, 0] + d, c[:, 1] - d))
+            self._set_segments(
+                self._contacts, _segments3(np.concatenate((x1, x2)), Z_CONTACT), None, 0.015
+            )
+        else:
+            self._contacts.visible = False
+        self._update_labels(robots)
+
+    def _set_segments(
+        self,
+        handle: Any,
+        seg3: np.ndarray | None,
+        colors: np.ndarray | None,
+        thickness: float | None = None,
+    ) -> None:
+        if seg3 is None or not len(seg3):
+            handle.visible = False
+            return
+        handle.points = seg3
+        if colors is not None:
+            handle.colors = np.repeat(np.asarray(colors, np.uint8)[:, None, :], 2, axis=1)
+        if thickness is not None and handle.thickness != thickness:
+            handle.thickness = thickness
+        handle.visible = True
+
+    def _update_labels(self, robots: list[Any]) -> None:
+        for r in robots:
+            label = self._labels.get(r.name)
+            pos = (r.x + self.radius, r.y + self.radius, Z_CONTACT)
+            if label is None:
+                self._labels[r.name] = self.scene.add_label(
+                    f"/labels/{r.name}", r.name, position=pos, font_screen_scale=0.8
+                )
+            else:
+                label.position = pos
+
+    def update_heat(
+        self, points: np.ndarray | None, *, center: tuple[float, float], params: Any, half: float
+    ) -> None:
+        """Show the selected robot's GP safety function around ``center`` (None hides it)."""
+        if points is None:
+            if self._heat is not None:
+                self._heat.visible = False
+            return
+        grid = HeatGrid(center=center, half_width=half, n=96)
+        img = heat_image(points, grid, params=params)[::-1]  # viser: image row 0 at -y
+        if self._heat is None:
+            self._heat = self.scene.add_image(
+                "/heat",
+                img,
+                render_width=2 * half,
+                render_height=2 * half,
+                format="png",
+                position=(center[0], center[1], Z_HEAT),
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+        else:
+            self._heat.image = img
+            self._heat.position = (center[0], center[1], Z_HEAT)
+            self._heat.visible = True
