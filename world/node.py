@@ -151,7 +151,10 @@ class WorldNode:
         self._cmds = np.zeros((len(self.names), 2))
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
+        self._scan_sent: dict[tuple[int, int], float] = {}
+        self._latency: list[float] = []
         self.wall_s = 0.0
+        self.loop_s = 0.0
         lidar = scenario.lidar
         self._scan_args = dict(
             angle_min=0.0,
@@ -223,6 +226,9 @@ class WorldNode:
             v = w = 0.0
         book.last_cmd = (v, w)
         book.last_cmd_wall = time.monotonic()
+        sent = self._scan_sent.get(_stamp_key(msg.header.stamp))
+        if sent is not None:
+            self._latency.append(book.last_cmd_wall - sent)
         if stamp is not None and _stamp_key(msg.header.stamp) == stamp:
             self._cmds[self.index[robot]] = (v, w)
             return robot
@@ -274,6 +280,9 @@ class WorldNode:
         stamp = Time.from_sec(t)
         self._pub[("world", "clock")].put(clock_msg(t))
         if self.sim.tick % self.scenario.scan_every == 0:
+            self._scan_sent[_stamp_key(stamp)] = time.monotonic()
+            if len(self._scan_sent) > 256:
+                del self._scan_sent[next(iter(self._scan_sent))]
             scans = self.sim.scans()
             for i, n in enumerate(self.names):
                 msg = scan_msg(t, n, scans[i], **self._scan_args)
@@ -348,6 +357,7 @@ class WorldNode:
                 self.opt.progress(self.sim.time, reached, len(self.names))
             if self.opt.stop_at_goal and self._all_reached():
                 break
+        self.loop_s = time.monotonic() - start_wall
         self._drain(0.2)
         self.wall_s = time.monotonic() - t0
         summary = self.summary()
@@ -442,6 +452,12 @@ class WorldNode:
         if exp.max_contacts is not None and contacts > exp.max_contacts:
             violations.append(f"{contacts} contacts > max_contacts {exp.max_contacts}")
         variants = sorted({r["variant"] for r in robots if r["variant"]})
+        lat = np.array(self._latency) * 1e3
+        latency = {
+            "samples": int(lat.size),
+            "p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
+            "p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
+        }
         return {
             "scenario": sc.name,
             "variant": ",".join(variants) if variants else "",
@@ -450,6 +466,9 @@ class WorldNode:
             "sim_s": round(self.sim.time, 9),
             "ticks": self.sim.tick,
             "wall_s": self.wall_s,
+            "loop_s": self.loop_s,
+            "realtime_factor": self.sim.time / self.loop_s if self.loop_s > 0 else None,
+            "scan_to_command": latency,
             "contacts": contacts,
             "all_reached_at": max((r["t_reach"] for r in robots), default=None)
             if reached_all
