@@ -295,7 +295,7 @@ class WorldNode:
     # ---- the loops ------------------------------------------------------------------
 
     def wait_for_agents(self) -> None:
-        """Lockstep start: wait until every robot's agent is live (or ``wait_agents`` s)."""
+        """Before tick 0: wait until every robot's agent is ready (or ``wait_agents`` s)."""
         deadline = time.monotonic() + self.opt.wait_agents
         last_static = -math.inf
         while not self.stop.is_set() and not all(self.ready(n) for n in self.names):
@@ -338,8 +338,7 @@ class WorldNode:
     def run(self) -> dict:
         """Run the scenario to its end (duration, all goals reached, or ``stop``)."""
         t0 = time.monotonic()
-        if self.opt.clock == "lockstep":
-            self.wait_for_agents()
+        self.wait_for_agents()
         self._event("run_started", detail=json.dumps({"clock": self.opt.clock}))
         start_wall = time.monotonic()
         ticks = self.scenario.ticks
@@ -504,7 +503,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--wait-agents",
         type=float,
         default=30.0,
-        help="lockstep: wall seconds to wait for every agent before tick 0 (default 30)",
+        help="wall seconds to wait for every agent before tick 0 (default 30; 0: don't)",
     )
     parser.add_argument(
         "--run-to-end",

@@ -1,0 +1,208 @@
+"""The processes by hand: start order, goals that change during a run, clean shutdown."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from schemas.bus import SeqPublisher
+from schemas.codec import decode
+from schemas.helpers import point_msg
+from schemas.messages import Clock
+from tests.stack import run_summary, zencbf
+from tools.run import free_port
+from tools.zenoh_conf import make_config
+
+pytestmark = pytest.mark.stack
+
+ONE_ROBOT = """
+name = "one"
+duration = 20.0
+[[robots]]
+name = "r0"
+start = [0.0, 0.0, 0.0]
+goal = [1.0, 0.0]
+"""
+
+
+def _spawn(*args: str, log: Path) -> subprocess.Popen:
+    out = open(log, "ab")  # noqa: SIM115 - the child owns it
+    return subprocess.Popen(
+        [sys.executable, "-m", "tools.cli", *args],
+        stdout=out,
+        stderr=out,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def _stop(*procs: subprocess.Popen) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _processes_mentioning(text: str) -> list[int]:
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if text in cmd and "pytest" not in cmd:
+            found.append(int(pid))
+    return found
+
+
+def test_start_order_does_not_matter(tmp_path):
+    scenario = tmp_path / "one.toml"
+    scenario.write_text(ONE_ROBOT)
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    summary = tmp_path / "summary.json"
+    log = tmp_path / "log.txt"
+    conn = ["--connect", ep]
+    agent = _spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
+    world = _spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
+    time.sleep(1.0)  # both are up and retrying before any router exists
+    router = _spawn("router", "--listen", ep, log=log)
+    try:
+        assert world.wait(timeout=60) == 0, log.read_text()
+    finally:
+        _stop(agent, world, router)
+    s = json.loads(summary.read_text())
+    assert s["robots"][0]["reached"]
+
+
+def test_a_goal_published_during_the_run_is_driven_to(tmp_path):
+    scenario = tmp_path / "one.toml"
+    scenario.write_text(ONE_ROBOT)
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    summary = tmp_path / "summary.json"
+    log = tmp_path / "log.txt"
+    conn = ["--connect", ep]
+    router = _spawn("router", "--listen", ep, log=log)
+    agent = _spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
+    world = _spawn("world", str(scenario), "--summary", str(summary), "--realtime", *conn, log=log)
+    try:
+        with zenoh.open(make_config(connect=[ep])) as session:
+            sim_t = [0.0]
+            session.declare_subscriber(
+                "zencbf/world/clock",
+                lambda s: sim_t.__setitem__(0, decode(Clock, s.payload).clock.to_sec()),
+            )
+            goal = SeqPublisher(session, "zencbf/r0/goal")
+            deadline = time.monotonic() + 30
+            while sim_t[0] < 1.0 and time.monotonic() < deadline:
+                time.sleep(0.02)
+            for _ in range(3):  # the world republishes goals it adopted; say it a few times
+                goal.put(point_msg(sim_t[0], "world", 0.0, 0.8))
+                time.sleep(0.1)
+            assert world.wait(timeout=60) == 0, log.read_text()
+    finally:
+        _stop(agent, world, router)
+    s = json.loads(summary.read_text())
+    robot = s["robots"][0]
+    assert robot["reached"] and robot["final_distance"] < 0.05
+    assert any(e["kind"] == "goal_changed" for e in s["events"])
+
+
+def test_realtime_run_reaches_like_lockstep(tmp_path):
+    code, s = run_summary(tmp_path, "headon2", "--realtime")
+    assert code == 0, s["violations"]
+    assert s["clock"] == "realtime"
+    assert all(r["reached"] for r in s["robots"])
+
+
+def test_ctrl_c_ends_every_child_process(tmp_path):
+    prefix = f"ctrlc{os.getpid()}"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tools.cli",
+            "run",
+            "swap4",
+            "--realtime",
+            "--no-record",
+            "--quiet",
+            "--runs-dir",
+            str(tmp_path),
+            "--prefix",
+            prefix,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 30
+    while len(_processes_mentioning(prefix)) < 5 and time.monotonic() < deadline:
+        time.sleep(0.1)  # the world and four agents (the launcher's own line names pytest)
+    assert len(_processes_mentioning(prefix)) >= 5
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130
+    time.sleep(0.5)
+    assert _processes_mentioning(prefix) == []
+
+
+def test_a_dying_agent_stops_the_run_with_a_clear_status(tmp_path):
+    prefix = f"dies{os.getpid()}"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tools.cli",
+            "run",
+            "swap4",
+            "--realtime",
+            "--no-record",
+            "--quiet",
+            "--runs-dir",
+            str(tmp_path),
+            "--prefix",
+            prefix,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        text=True,
+    )
+    deadline = time.monotonic() + 30
+    agents: list[int] = []
+    while not agents and time.monotonic() < deadline:
+        agents = [
+            p
+            for p in _processes_mentioning(prefix)
+            if "--robot tb2"
+            in Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        ]
+        time.sleep(0.1)
+    assert agents
+    time.sleep(2.0)
+    os.kill(agents[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 2
+    assert "agent tb2 exited" in err
+    time.sleep(0.5)
+    assert _processes_mentioning(prefix) == []
+
+
+def test_zencbf_scenarios_lists_the_builtins():
+    proc = zencbf("scenarios")
+    assert proc.returncode == 0
+    for name in ("nonconvex", "swap4", "headon2", "corridor", "swap8"):
+        assert name in proc.stdout
