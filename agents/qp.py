@@ -6,16 +6,21 @@
                |u_x|, |u_y| <= bound                (input bounds)
 
 The OSQP workspace is created once with a fixed sparsity pattern; each solve only
-updates the matrix values and vectors (``update_data_mat`` / ``update_data_vec``),
-with warm start, tight tolerances and solution polishing.
+updates the matrix values and vectors (``update_data_mat`` / ``update_data_vec``).
+OSQP runs with settings for this tiny, well-scaled problem: no Ruiz scaling, a fixed
+rho, warm start, a termination check every iteration at a loose tolerance, and
+solution polishing. ADMM only has to find the active set; polishing then solves the
+KKT system of that active set, so an answer is exact to rounding or it is wrong.
+Every OSQP answer is therefore certified with the KKT conditions (primal and dual
+feasibility, stationarity, complementarity; :data:`KKT_TOL`) before it is used.
 
 OSQP (ADMM) is not reliable on this problem when it is nearly degenerate: while a
 hold forces ``k_sts = k_abs`` next to the input bound, the feasible set is a sliver
-a few 1e-6 m/s wide, and OSQP needs thousands of iterations or wrongly reports
-"primal infeasible" (about 1 step in 5 of the nonconvex reference run). Every OSQP
-answer is therefore checked, and whatever OSQP does not deliver within its iteration
-budget is solved by :func:`solve_exact`, an exact active-set enumeration for two
-variables (the published code used DAQP, also an active-set solver).
+a few 1e-6 m/s wide, ADMM cannot resolve it at its tolerance, guesses a wrong
+active set and polishing fails (about 1 step in 4 of the nonconvex reference run).
+Whatever OSQP does not deliver, certified, within its iteration budget is solved by
+:func:`solve_exact`, an exact active-set enumeration for two variables (the
+published code used DAQP, also an active-set solver).
 
 A decoupled auxiliary variable ``s`` with ``min s^2`` s.t. ``s >= 1`` is part of the
 problem. It does not change ``u``; it keeps one constraint always active, because
@@ -42,7 +47,10 @@ import osqp.ext_builtin as _osqp
 #: Minimum slack (m/s) a row must be able to reach within the input box to count as feasible.
 FEASIBILITY_TOL = 1e-6
 #: Largest constraint violation (m/s) accepted from the solver.
-CONSTRAINT_TOL = 1e-7
+CONSTRAINT_TOL = 1e-9
+#: Largest KKT residual accepted from OSQP: stationarity (m/s), wrong-signed
+#: multipliers and complementarity products (multiplier times slack).
+KKT_TOL = 1e-9
 
 _INF = float(_osqp.OSQP_INFTY)
 
@@ -169,7 +177,9 @@ class CbfQp:
     Args:
         bound: per-axis input bound (m/s), > 0.
         backend: one of :data:`BACKENDS`.
-        eps: OSQP absolute and relative tolerance.
+        eps: OSQP absolute and relative tolerance of ADMM; it only has to be tight
+            enough to identify the active set, polishing does the rest.
+        rho: OSQP's ADMM step size (fixed; 1 suits a unit Hessian and unit rows).
         max_iter: OSQP iteration budget per solve; nearly degenerate problems (a thin
             feasible sliver, common while a hold forces ``k_sts = k_abs``) need
             thousands of ADMM iterations or are wrongly declared infeasible, and go to
@@ -177,7 +187,13 @@ class CbfQp:
     """
 
     def __init__(
-        self, *, bound: float, backend: str = "osqp", eps: float = 1e-10, max_iter: int = 100
+        self,
+        *,
+        bound: float,
+        backend: str = "osqp",
+        eps: float = 1e-4,
+        rho: float = 1.0,
+        max_iter: int = 50,
     ) -> None:
         if not (math.isfinite(bound) and bound > 0.0):
             raise ValueError(f"bound must be a finite positive speed (m/s), got {bound!r}")
@@ -189,11 +205,16 @@ class CbfQp:
         settings = _osqp.OSQPSettings()
         _osqp.osqp_set_default_settings(settings)
         settings.verbose = False
+        # ADMM only has to identify the active set; polishing makes the answer exact.
         settings.eps_abs = eps
         settings.eps_rel = eps
         settings.eps_prim_inf = 1e-12  # infeasibility is decided by the prechecks
         settings.polishing = True
         settings.warm_starting = True
+        settings.check_termination = 1  # stop as soon as the tolerance is met
+        settings.scaling = 0  # unit Hessian, unit-norm rows: nothing to equilibrate
+        settings.rho = rho
+        settings.adaptive_rho = 0  # a fixed rho: no refactorisation, fewer iterations here
         settings.max_iter = max_iter
         self._settings = settings
         self._q = np.zeros(3)
@@ -201,7 +222,7 @@ class CbfQp:
         self._l = self._l_initial.copy()
         self._u = np.array([_INF, _INF, b, b, _INF])
         self._ax = np.ones(7)
-        self._zero_y = np.zeros(5)
+        self._zero_y = np.array([0.0, 0.0, 0.0, 0.0, -2.0])  # the s row is always active
         self.reset()
 
     def reset(self) -> None:
@@ -274,35 +295,58 @@ class CbfQp:
         ax[3] = gy
         lo[0] = cbf_rhs
         if cir is None:
-            ax[1] = 0.0
-            ax[4] = 0.0
+            cx = cy = 0.0
             lo[1] = -_INF
         else:
-            ax[1], ax[4] = cir
+            cx, cy = cir
             lo[1] = k_sts
+        ax[1] = cx
+        ax[4] = cy
+        unx, uny = unom
         q = self._q
-        q[0] = -2.0 * unom[0]
-        q[1] = -2.0 * unom[1]
+        q[0] = -2.0 * unx
+        q[1] = -2.0 * uny
         solver = self._solver
         solver.update_data_mat(None, None, ax, None)
         solver.update_data_vec(q, lo, None)
         solver.solve()
         info = solver.info
         status = info.status
-        if status != "solved":
+        if status != "solved" or info.status_polish != 1:
+            if status == "solved":
+                status = "solved, polishing failed"
             return QpResult(False, math.nan, math.nan, status, "osqp", info.iter, status)
-        x = solver.solution.x
-        ux, uy = float(x[0]), float(x[1])
+        sol = solver.solution
+        ux, uy, _ = sol.x.tolist()
+        y0, y1, y2, y3, _ = sol.y.tolist()
+        # KKT certificate of (ux, uy) for the rows a.u >= l (multiplier y <= 0) and the
+        # box (y > 0 at the upper bound, y < 0 at the lower); OSQP: P x + q + A^T y = 0.
         b = self.bound
-        viol = max(
-            cbf_rhs - (gx * ux + gy * uy),
-            (k_sts - (ax[1] * ux + ax[4] * uy)) if cir is not None else 0.0,
-            abs(ux) - b,
-            abs(uy) - b,
+        tol = KKT_TOL
+        s0 = gx * ux + gy * uy - cbf_rhs
+        s1 = cx * ux + cy * uy - k_sts if cir is not None else 1.0
+        fx = b - abs(ux)
+        fy = b - abs(uy)
+        certified = (
+            s0 >= -CONSTRAINT_TOL
+            and s1 >= -CONSTRAINT_TOL
+            and fx >= -CONSTRAINT_TOL
+            and fy >= -CONSTRAINT_TOL
+            and y0 <= tol
+            and y1 <= tol
+            and y2 * ux >= -tol
+            and y3 * uy >= -tol
+            and -tol <= y0 * s0 <= tol
+            and -tol <= y1 * s1 <= tol
+            and abs(y2) * fx <= tol
+            and abs(y3) * fy <= tol
+            and abs(2.0 * (ux - unx) + gx * y0 + cx * y1 + y2) <= tol
+            and abs(2.0 * (uy - uny) + gy * y0 + cy * y1 + y3) <= tol
         )
-        if not viol <= CONSTRAINT_TOL:
+        if not certified:
+            status = "solved, KKT check failed"
             return QpResult(False, math.nan, math.nan, status, "osqp", info.iter, status)
         # polishing leaves rounding-level excursions past the box; clip them
         ux = min(max(ux, -b), b)
         uy = min(max(uy, -b), b)
-        return QpResult(True, ux, uy, "solved", "osqp", info.iter, status)
+        return QpResult(True, ux, uy, "solved", "osqp", info.iter, "solved")

@@ -63,6 +63,24 @@ def test_osqp_and_exact_backends_give_the_same_answer(qps, problem, with_cir):
         assert a.uy == pytest.approx(b.uy, abs=1e-6)
 
 
+@settings(max_examples=300, deadline=None)
+@given(problems, st.booleans())
+def test_answers_osqp_delivers_itself_are_exact_to_rounding(qps, problem, with_cir):
+    """OSQP answers are polished and KKT-certified, so they match the exact solver closely."""
+    unom, g, rhs, _, k_sts = problem
+    norm = math.hypot(*g)
+    cir = (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+    a, b = (qp.solve(unom, g, rhs, cir, k_sts) for qp in qps)
+    if a.solver == "osqp":
+        assert a.feasible and b.feasible
+        assert abs(a.ux - b.ux) <= 1e-8 and abs(a.uy - b.uy) <= 1e-8
+
+
+def test_osqp_solves_a_well_posed_problem_itself():
+    res = CbfQp(bound=B).solve((0.15, 0.05), (1.0, 0.2), 0.05, (-0.2, 1.0), -0.1)
+    assert (res.feasible, res.solver, res.osqp_status) == (True, "osqp", "solved")
+
+
 @settings(max_examples=200, deadline=None)
 @given(st.tuples(speed, speed), st.lists(st.tuples(grad, grad, st.floats(-1, 1)), max_size=4))
 def test_exact_solver_is_optimal_against_a_grid(unom, rows):
