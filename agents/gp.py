@@ -282,8 +282,10 @@ class LidarSafety:
         self._d2 = np.zeros(rows * rows)
         self._near = np.zeros(rows * rows, dtype=bool)
         self._target = np.full(self.capacity, TARGET)
-        self._near_sq = min_distance * min_distance
         self._scale = -0.5 / (length_scale * length_scale)
+        # the Gram map scaled by -1/(2 ell^2): products are kernel exponents directly
+        self._gram = _GRAM * self._scale
+        self._near_exp = self._scale * (min_distance * min_distance)
         self._inv_l2 = 1.0 / (length_scale * length_scale)
         self._s2 = sigma_f * sigma_f
         self._noise = sigma_y * sigma_y
@@ -343,12 +345,15 @@ class LidarSafety:
     def _evaluate(self, m: int, mp: int, qx: float, qy: float) -> LocalSafety:
         """Rows 0..m-1 of the left buffer hold [x, y, |p|^2, 1]; mp = m + 1 rounded up to 8."""
         left = self._left[:mp]
-        left[m, :3] = (qx, qy, qx * qx + qy * qy)
-        d2 = self._d2[: mp * mp].reshape(mp, mp)
-        # [x, y, |p|^2, 1] . [-2x, -2y, 1, |p|^2] = |a|^2 + |b|^2 - 2 a.b for every pair
-        np.dot(left, np.dot(_GRAM, left.T), out=d2)
+        self._left_xy[m] = complex(qx, qy)
+        left[m, 2] = qx * qx + qy * qy
+        # [x, y, |p|^2, 1] . s [-2x, -2y, 1, |p|^2] = s |a - b|^2 for every pair, with the
+        # kernel's s = -1 / (2 ell^2): "within d_min" is "exponent >= s d_min^2"
+        right = np.dot(self._gram, left.T)
+        d2 = self._d2[: mp * mp]
+        np.dot(left, right, out=d2.reshape(mp, mp))
         near = self._near[: mp * mp]
-        np.less_equal(self._d2[: mp * mp], self._near_sq, out=near)
+        np.greater_equal(d2, self._near_exp, out=near)
         bits = np.packbits(near, bitorder="little").tobytes()
         row_bytes = mp >> 3
         alive = (1 << m) - 1
@@ -363,21 +368,19 @@ class LidarSafety:
         n = len(kept)
         kept.append(m)
         ext = np.array(kept)
-        k = d2[ext[:, None], ext]
-        k *= self._scale
+        rows = left.take(ext, axis=0)  # kept points, then the query point
+        k = np.dot(rows, right.take(ext, axis=1))
         np.exp(k, out=k)
         if self._s2 != 1.0:
             k *= self._s2
         k.ravel()[:: n + 2] = self._s2 + self._noise  # diagonal: k(x, x) + sigma_y^2
         beta = _solve(k[:n, :n], self._target[:n])
-        w = k[n, :n] * beta
-        rows = left.take(ext[:n], axis=0)
         # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
-        sx, sy, _, sw = (w @ rows).tolist()
+        sx, sy, _, sw = np.dot(k[n, :n] * beta, rows[:n]).tolist()
         il = self._inv_l2 * self._s2
         return LocalSafety(
             ext[:n],
-            rows[:, :2],
+            rows[:n, :2],
             beta,
             self._s2 * sw + self._offset,
             ((sx - qx * sw) * il, (sy - qy * sw) * il),
