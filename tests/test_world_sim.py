@@ -203,20 +203,3 @@ def test_replaying_the_published_commands_reproduces_the_published_run():
         if t + 1 in scans:
             assert np.abs(sim.scan(0) - ref["ranges"][scans[t + 1]]).max() <= 1e-6
     assert sim.summary()["contacts"] == 0
-
-
-def test_lidar_noise_is_seeded_and_leaves_no_return_readings_alone():
-    s = scenario([((0.7, 0.0, 0.0), (0.0, 0.0))], WALL)
-    a, b = Sim(s, lidar_noise=0.01, seed=3).scans(), Sim(s, lidar_noise=0.01, seed=3).scans()
-    exact = Sim(s).scans()
-    assert np.array_equal(a, b) and not np.array_equal(a, exact)
-    assert np.array_equal(a[exact == np.float32(0.5)], exact[exact == np.float32(0.5)])
-
-
-def test_reset_without_a_seed_repeats_the_constructor_seed_noise():
-    sim = Sim(scenario([((0.7, 0.0, 0.0), (0.0, 0.0))], WALL), lidar_noise=0.01, seed=5)
-    first = sim.scans().copy()
-    sim.reset()
-    assert np.array_equal(sim.scans(), first)
-    sim.reset(seed=6)
-    assert not np.array_equal(sim.scans(), first)

@@ -9,6 +9,9 @@ Cost does not grow with the size of the map: a :class:`SegmentGrid` (uniform
 grid, built once for the static walls) hands each origin only the walls within
 ``max_range`` of it, and circles are culled by distance. All surviving
 (origin, candidate) pairs are then intersected with all rays in one numpy batch.
+
+:func:`apply_faults` turns exact scans into faulty ones (relative range noise,
+dropped returns, random outliers), vectorised over all rays of all robots.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 
 __all__ = [
     "SegmentGrid",
+    "apply_faults",
     "cast",
     "cast_pairs",
     "min_per_row",
@@ -356,3 +360,54 @@ def min_per_row(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
     per_row = np.minimum.reduceat(values, starts, axis=0)
     which = rows[starts]
     out[which] = np.minimum(out[which], per_row)
+
+
+def apply_faults(
+    ranges: np.ndarray,
+    *,
+    max_range: float,
+    noise: float = 0.0,
+    dropout: float = 0.0,
+    outliers: float = 0.0,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Sensor faults applied to exact ranges, independently per ray, in this order.
+
+    1. Noise: a return at true range ``r`` (``r < max_range``) reads ``r (1 + e)``,
+       ``e ~ Normal(0, noise)``, clipped to ``[0, max_range)`` (it stays a return).
+    2. Dropout: each return, with probability ``dropout``, reads exactly
+       ``max_range`` (no return).
+    3. Outliers: every ray, return or not, with probability ``outliers``, reads a
+       range drawn uniformly from ``[0, max_range)``.
+
+    Only the draws a nonzero rate needs are taken from ``rng``; with all rates 0
+    the input is returned unchanged (the same array, no draws).
+
+    Args:
+        ranges: (R, rays) float32 exact ranges (m) in ``[0, max_range]``, as from :func:`cast`.
+        max_range: the LiDAR range (m); ``float32(max_range)`` marks "no return".
+        noise: relative standard deviation of a return (dimensionless, >= 0).
+        dropout: probability in [0, 1] that a return is lost.
+        outliers: probability in [0, 1] that a ray reads a random range.
+        rng: source of the draws.
+
+    Returns:
+        (R, rays) float32 ranges (m) in ``[0, max_range]``.
+    """
+    if noise == 0 and dropout == 0 and outliers == 0:
+        return ranges
+    out = np.array(ranges, dtype=np.float32)
+    top = np.float32(max_range)
+    below = np.nextafter(top, np.float32(0.0))  # the largest reading that is still a return
+    hit = out < top
+    if noise > 0:
+        e = rng.normal(0.0, noise, size=out.shape)
+        noisy = (out * (1.0 + e)).astype(np.float32)
+        out = np.where(hit, np.clip(noisy, np.float32(0.0), below), out)
+    if dropout > 0:
+        out[hit & (rng.random(out.shape) < dropout)] = top
+    if outliers > 0:
+        wild = rng.random(out.shape) < outliers
+        k = int(np.count_nonzero(wild))
+        out[wild] = np.minimum(rng.uniform(0.0, max_range, size=k).astype(np.float32), below)
+    return out

@@ -59,19 +59,48 @@ class ScenarioError(ValueError):
 # ---------------------------------------------------------------------------
 
 
+#: Named LiDAR fault models for ``[lidar] model``: the rates they set.
+#: ``robotarium``: the Robotarium's published LiDAR model (3 % relative range
+#: error, 3.5 % dropped returns, 1.4 % outliers).
+LIDAR_MODELS: dict[str, dict[str, float]] = {
+    "robotarium": {"noise": 0.03, "dropout": 0.035, "outliers": 0.014},
+}
+
+
 @dataclass(frozen=True)
 class LidarConfig:
-    """The LiDAR every robot carries.
+    """The LiDAR every robot carries, and its faults (see :func:`world.lidar.apply_faults`).
 
     Attributes:
         rays: number of rays, evenly spread over a full turn.
         range: maximum range (m); a ray with no return reads exactly this.
         period: scan period (s), a whole multiple of the scenario's ``dt``.
+        noise: relative range error: a return at true range r reads
+            ``r (1 + e)``, ``e ~ Normal(0, noise)``, clipped to ``[0, range)``.
+        dropout: probability in [0, 1] that a return reads no return (``range``).
+        outliers: probability in [0, 1] that any ray reads a uniformly random
+            range in ``[0, range)``.
+        delay: scan delay (s), a whole multiple of ``dt``: each scan is
+            published this much later, stamped with its capture time.
+        seed: seed (int >= 0) of the fault model's random draws.
+        model: name of the :data:`LIDAR_MODELS` entry the rates not given
+            explicitly came from, or None.
     """
 
     rays: int = 360
     range: float = 0.5
     period: float = 0.02
+    noise: float = 0.0
+    dropout: float = 0.0
+    outliers: float = 0.0
+    delay: float = 0.0
+    seed: int = 0
+    model: str | None = None
+
+    @property
+    def faulty(self) -> bool:
+        """Whether any fault rate is nonzero (scans differ from exact ones)."""
+        return self.noise > 0 or self.dropout > 0 or self.outliers > 0
 
 
 @dataclass(frozen=True)
@@ -213,6 +242,11 @@ class Scenario:
         """Ticks between two LiDAR scans (``lidar.period / dt``)."""
         return max(1, int(round(self.lidar.period / self.dt)))
 
+    @property
+    def scan_delay_ticks(self) -> int:
+        """Ticks between capturing a scan and publishing it (``lidar.delay / dt``)."""
+        return int(round(self.lidar.delay / self.dt))
+
     def robot_names(self) -> list[str]:
         """Robot names in file order."""
         return [r.name for r in self.robots]
@@ -237,17 +271,32 @@ class Scenario:
         return _stack([o.circles() for o in self.obstacles], 3)
 
     def with_overrides(
-        self, *, duration: float | None = None, variant: str | None = None
+        self,
+        *,
+        duration: float | None = None,
+        variant: str | None = None,
+        lidar: Mapping[str, Any] | None = None,
     ) -> Scenario:
-        """A copy with a new ``duration`` (s) and/or filter ``variant`` for every robot.
+        """A copy with a new ``duration`` (s), filter ``variant`` and/or ``[lidar]`` keys.
 
-        The variant replaces the scenario's and every robot's own. The result is
-        re-validated and its ``source_text`` regenerated.
+        The variant replaces the scenario's and every robot's own. ``lidar`` maps
+        ``[lidar]`` keys to new values (e.g. ``{"model": "robotarium", "seed": 3}``);
+        a ``model`` key (None removes it) also drops the fault rates not given
+        with it, so they come from the new model. The result is re-validated and
+        its ``source_text`` regenerated.
 
         Raises:
             ScenarioError: an override is invalid.
         """
         changed = self
+        table = lidar_table(self.lidar)
+        if lidar is not None:
+            if "model" in lidar:
+                for key in _FAULT_RATES:
+                    if key not in lidar:
+                        table.pop(key, None)
+            table.update(lidar)
+            table = {k: v for k, v in table.items() if v is not None}
         if duration is not None:
             changed = dataclasses.replace(changed, duration=duration)
         if variant is not None:
@@ -258,7 +307,7 @@ class Scenario:
             changed = dataclasses.replace(
                 changed, filter={**changed.filter, "variant": variant}, robots=robots
             )
-        return parse_scenario(scenario_to_toml(changed), source=f"{self.name} (with overrides)")
+        return parse_scenario(_to_toml(changed, table), source=f"{self.name} (with overrides)")
 
 
 def _stack(parts: list[np.ndarray], width: int) -> np.ndarray:
@@ -334,7 +383,8 @@ _TOP_KEYS = (
     "robots",
     "expect",
 )
-_LIDAR_KEYS = ("rays", "range", "period")
+_LIDAR_KEYS = ("rays", "range", "period", "noise", "dropout", "outliers", "delay", "seed", "model")
+_FAULT_RATES = ("noise", "dropout", "outliers")
 _ROBOT_KEYS = ("name", "start", "goal", "filter")
 _EXPECT_KEYS = ("reach_all_within", "max_contacts")
 _OBSTACLE_KINDS = ("polygon", "circle", "segment")
@@ -477,18 +527,68 @@ class _Parser:
         period = self.checked(
             "lidar.period", self.number, table.get("period", default.period), positive=True
         )
-        if period is not None and dt is not None:
-            ratio = period / dt
-            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        if (
+            period is not None
+            and dt is not None
+            and not self.multiple_of_dt("lidar.period", period, dt, least=1)
+        ):
+            period = None
+        delay = self.checked(
+            "lidar.delay", self.number, table.get("delay", default.delay), nonnegative=True
+        )
+        if (
+            delay is not None
+            and dt is not None
+            and not self.multiple_of_dt("lidar.delay", delay, dt, least=0)
+        ):
+            delay = None
+        seed = table.get("seed", default.seed)
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            self.error("lidar.seed", f"expected a whole number >= 0, got {_describe(seed)}")
+            seed = None
+        model = table.get("model")
+        rates: dict[str, float] = {}
+        if model is not None:
+            if not isinstance(model, str) or model not in LIDAR_MODELS:
                 self.error(
-                    "lidar.period",
-                    f"{period} s is not a whole multiple of dt = {dt} s; "
-                    f"use e.g. {max(1, round(ratio)) * dt:g}",
+                    "lidar.model",
+                    f"unknown model {_describe(model)}; expected one of: "
+                    f"{', '.join(sorted(LIDAR_MODELS))} (or set noise, dropout, outliers)",
                 )
-                period = None
-        if rays is None or rng is None or period is None:
+                model = None
+            else:
+                rates.update(LIDAR_MODELS[model])
+        ok = True
+        for key in _FAULT_RATES:
+            if key not in table:
+                continue
+            value = self.checked(f"lidar.{key}", self.number, table[key], nonnegative=True)
+            if value is not None and key != "noise" and value > 1:
+                self.error(f"lidar.{key}", f"is a probability: must be in [0, 1], got {value!r}")
+                value = None
+            if value is None:
+                ok = False
+            else:
+                rates[key] = value
+        if rays is None or rng is None or period is None or delay is None or seed is None:
             return None
-        return LidarConfig(rays=rays, range=rng, period=period)
+        if not ok or ("model" in table and model is None):
+            return None
+        return LidarConfig(
+            rays=rays, range=rng, period=period, delay=delay, seed=seed, model=model, **rates
+        )
+
+    def multiple_of_dt(self, path: str, value: float, dt: float, *, least: int) -> bool:
+        """Whether ``value`` (s) is ``k dt`` for a whole ``k >= least``; records an error if not."""
+        ratio = value / dt
+        k = round(ratio)
+        if k >= least and abs(ratio - k) <= 1e-9 * max(1.0, ratio):
+            return True
+        self.error(
+            path,
+            f"{value} s is not a whole multiple of dt = {dt} s; use e.g. {max(least, k) * dt:g}",
+        )
+        return False
 
     def filter(
         self, path: str, value: Any, base_table: Mapping[str, Any] | None
@@ -706,20 +806,46 @@ def _float(x: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
+def lidar_table(lidar: LidarConfig) -> dict[str, Any]:
+    """The ``[lidar]`` table that parses back to ``lidar``: fault keys only when they matter.
+
+    Rays, range and period always; ``model`` when set, then each fault rate that
+    differs from what the model (or the default 0) gives; ``delay`` and ``seed``
+    when not the defaults.
+    """
+    table: dict[str, Any] = {
+        "rays": lidar.rays,
+        "range": float(lidar.range),
+        "period": float(lidar.period),
+    }
+    implied = LIDAR_MODELS.get(lidar.model, {}) if lidar.model is not None else {}
+    if lidar.model is not None:
+        table["model"] = lidar.model
+    for key in _FAULT_RATES:
+        value = float(getattr(lidar, key))
+        if value != implied.get(key, 0.0):
+            table[key] = value
+    if lidar.delay != 0:
+        table["delay"] = float(lidar.delay)
+    if lidar.seed != 0:
+        table["seed"] = lidar.seed
+    return table
+
+
 def scenario_to_toml(scenario: Scenario) -> str:
     """TOML text that :func:`parse_scenario` reads back to an equal scenario."""
+    return _to_toml(scenario, lidar_table(scenario.lidar))
+
+
+def _to_toml(scenario: Scenario, lidar: Mapping[str, Any]) -> str:
+    """``scenario`` as TOML with ``lidar`` as its ``[lidar]`` table."""
     lines = [f"name = {_toml_value(scenario.name)}"]
     if scenario.description:
         lines.append(f"description = {_toml_value(scenario.description)}")
     lines += [f"duration = {_float(scenario.duration)}", f"dt = {_float(scenario.dt)}", ""]
-    lidar = scenario.lidar
-    lines += [
-        "[lidar]",
-        f"rays = {lidar.rays}",
-        f"range = {_float(lidar.range)}",
-        f"period = {_float(lidar.period)}",
-        "",
-    ]
+    lines.append("[lidar]")
+    lines += [f"{k} = {_toml_value(v)}" for k, v in lidar.items()]
+    lines.append("")
     if scenario.filter:
         lines.append("[filter]")
         lines += [f"{k} = {_toml_value(v)}" for k, v in scenario.filter.items()]

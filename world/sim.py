@@ -12,7 +12,11 @@ surface to the nearest obstacle or other body, m, negative when overlapping;
 its minimum over the run), path length (m) and the time its look-ahead point
 first came within :data:`GOAL_TOLERANCE` of its goal.
 
-Same scenario, same seed and same commands give identical poses.
+LiDAR faults (``[lidar]`` noise, dropout, outliers; see
+:func:`world.lidar.apply_faults`) are drawn per scan from a generator seeded
+with ``(seed, tick)``: a scan depends only on the seed, the tick and the poses,
+not on how often or whether earlier scans were read. Same scenario, same seed
+and same commands give identical poses and scans.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from world.lidar import SegmentGrid, cast_pairs, min_per_row
+from world.lidar import SegmentGrid, apply_faults, cast_pairs, min_per_row
 from world.scenario import ROBOT_RADIUS, Scenario
 
 #: A look-ahead point this close to its goal (m) counts as having reached it.
@@ -32,6 +36,13 @@ GOAL_TOLERANCE = 0.05
 LOOKAHEAD = 0.06
 
 _ROBOT, _OBSTACLE = 1, 2
+
+
+def _seed(seed: int) -> int:
+    """``seed`` checked to be a whole number >= 0 (what numpy's seeding accepts)."""
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, got {seed!r}")
+    return int(seed)
 
 
 @dataclass(frozen=True)
@@ -117,9 +128,8 @@ class Sim:
     Args:
         scenario: what to simulate.
         limits: command limits (clamped beyond).
-        lidar_noise: standard deviation (m) of Gaussian noise added to LiDAR
-            returns (not to ``max_range`` readings); 0 for exact scans.
-        seed: seed of the LiDAR noise, used by :meth:`reset` unless it is given another.
+        seed: seed (int >= 0) of the LiDAR faults, used by :meth:`reset` unless it
+            is given another; None means the scenario's ``lidar.seed``.
     """
 
     def __init__(
@@ -127,21 +137,17 @@ class Sim:
         scenario: Scenario,
         *,
         limits: Limits | None = None,
-        lidar_noise: float = 0.0,
         seed: int | None = None,
     ) -> None:
-        if lidar_noise < 0 or not math.isfinite(lidar_noise):
-            raise ValueError(f"lidar_noise must be a finite number >= 0 m, got {lidar_noise}")
         self.scenario = scenario
         self.limits = limits or Limits()
         self._limits = np.array([self.limits.v_max, self.limits.omega_max])
-        self.lidar_noise = float(lidar_noise)
         self.names: tuple[str, ...] = tuple(r.name for r in scenario.robots)
         self.n = len(self.names)
         self._static_circles = scenario.circles()
         self._grid = SegmentGrid(scenario.segments(), radius=scenario.lidar.range)
         self._skip = len(self._static_circles) + np.arange(self.n)
-        self._default_seed = seed
+        self._default_seed = scenario.lidar.seed if seed is None else _seed(seed)
         self.reset()
 
     # ---- lifecycle ----------------------------------------------------------
@@ -149,11 +155,10 @@ class Sim:
     def reset(self, seed: int | None = None) -> None:
         """Put every robot back at its start, zero the clock and the records.
 
-        ``seed`` seeds the LiDAR noise (irrelevant when ``lidar_noise`` is 0); None
-        means the seed given to the constructor.
+        ``seed`` (int >= 0) seeds the LiDAR faults (irrelevant when the scenario has
+        none); None means the constructor's seed.
         """
-        self.seed = self._default_seed if seed is None else seed
-        self._rng = np.random.default_rng(self.seed)
+        self.seed = self._default_seed if seed is None else _seed(seed)
         self.tick = 0
         self.time = 0.0
         space = pymunk.Space()
@@ -394,7 +399,8 @@ class Sim:
         """(R, rays) float32 LiDAR ranges (m) at the current poses.
 
         Ray j of robot i is at ``heading_i + j * 2 pi / rays`` from its centre;
-        no return reads exactly the LiDAR range. Computed once per pose.
+        no return reads exactly the LiDAR range. With ``[lidar]`` faults, they are
+        applied with draws seeded by ``(seed, tick)``. Computed once per pose.
         """
         if self._scans is None:
             lidar = self.scenario.lidar
@@ -409,11 +415,15 @@ class Sim:
                 circle_origin=cp,
                 circles=self._discs[ci],
             )
-            if self.lidar_noise > 0:
-                hit = ranges < lidar.range
-                noise = self._rng.normal(0.0, self.lidar_noise, size=ranges.shape)
-                noisy = np.clip(ranges + noise, 0.0, np.nextafter(lidar.range, 0.0))
-                ranges = np.where(hit, noisy, ranges).astype(np.float32)
+            if lidar.faulty:
+                ranges = apply_faults(
+                    ranges,
+                    max_range=lidar.range,
+                    noise=lidar.noise,
+                    dropout=lidar.dropout,
+                    outliers=lidar.outliers,
+                    rng=np.random.default_rng((self.seed, self.tick)),
+                )
             self._scans = ranges
         return self._scans
 
