@@ -91,6 +91,10 @@ class Viewer:
         self._last_slow = -math.inf
         self._last_wall = time.monotonic()
         self._last_heat_key: tuple | None = None
+        self._last_key: tuple | None = None
+        self._snap: Any = None
+        self._slow_stale = False
+        self._chosen: tuple | None = None
         self.goals_sent = 0
         self._sync_map()
         server.scene.on_click()(self._on_click)
@@ -127,13 +131,22 @@ class Viewer:
                 self.t = min(self.t + wall_dt * c.speed, t1)
             self.t = min(max(self.t, t0), t1)
             note = "(replay)" if c.playing else "(paused)"
-        self.panel.show_time(self.t, note=note)
-        snap = self.state.snapshot(self.t)
-        self.scene.update(snap, order=self.state.robot_names())
-        if now - self._last_slow >= 1.0 / SLOW_RATE_HZ or c.seek is not None:
+        key = (self.t, note, c.selected, c.heat, len(self.state.events), len(self.state.robots))
+        if key != self._last_key:
+            self._last_key = key
+            self.panel.show_time(self.t, note=note)
+            self._snap = self.state.snapshot(self.t)
+            self.scene.update(self._snap, order=self.state.robot_names())
+            self._slow_stale = True
+        # nothing new: send nothing (a paused replay costs the browser no work)
+        chosen = (c.selected, c.heat)
+        slow_due = now - self._last_slow >= 1.0 / SLOW_RATE_HZ
+        if self._slow_stale and (slow_due or c.seek is not None or chosen != self._chosen):
             self._last_slow = now
-            self.panel.show_status(snap)
-            self._slow(snap, c)
+            self._chosen = chosen
+            self._slow_stale = False
+            self.panel.show_status(self._snap)
+            self._slow(self._snap, c)
 
     def _slow(self, snap: Any, c: Any) -> None:
         sel = next((r for r in snap.robots if r.name == c.selected), None)
