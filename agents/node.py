@@ -53,6 +53,8 @@ from schemas.messages import (
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 AGENT_TOKEN = "agent"
+#: a scan this much older than the newest observation (ns) still belongs to the same run
+SCAN_SLACK_NS = 1_000_000_000
 
 
 def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> FilterRecord:
@@ -112,6 +114,8 @@ class AgentNode:
         self._scan_period_ns = 0
         self._scan_pose: tuple[float, float, float] | None = None
         self._pose_msg: PoseStamped | None = None
+        self._latest_ns: int | None = None
+        self._last_stamp = Time()
         self._pose_since = 0.0
         self.stale_scans = 0
         self._last_pose_wall = time.monotonic()
@@ -144,6 +148,7 @@ class AgentNode:
             if tag == "scan":
                 msg = decode(LaserScan, payload)
                 t_ns = _ns(msg.header.stamp)
+                self._check_clock(t_ns, slack_ns=SCAN_SLACK_NS)
                 if self._scan_ns is None or t_ns > self._scan_ns:
                     self._scan, self._scan_ns = msg.ranges, t_ns
                     self._scan_pose = None
@@ -155,6 +160,7 @@ class AgentNode:
                     self.goal = xy
             elif tag == "pose":
                 msg = decode(PoseStamped, payload)
+                self._check_clock(_ns(msg.header.stamp), slack_ns=0)
                 self._pose_msg = msg  # only the newest pose is answered
                 self._pose_since = time.monotonic()
                 self._last_pose_wall = self._pose_since
@@ -165,6 +171,23 @@ class AgentNode:
             self._drop(tag, exc)
             return
         self._try_answer()
+
+    def _check_clock(self, t_ns: int, *, slack_ns: int) -> None:
+        """Reset when an observation is older than the newest seen: a new world started.
+
+        Poses never go back within a run; a scan may be older than the newest pose by
+        its delay, so for scans only a jump back of more than ``slack_ns`` counts.
+        """
+        if self._latest_ns is not None and t_ns < self._latest_ns - slack_ns:
+            print(
+                f"agent {self.robot}: the clock went back; a new run, filter reset", file=sys.stderr
+            )
+            self.filter.reset()
+            self._scan = self._scan_ns = self._scan_pose = None
+            self._pose_msg = None
+            self._latest_ns = t_ns
+        elif self._latest_ns is None or t_ns > self._latest_ns:
+            self._latest_ns = t_ns
 
     def _waiting_for(self, t_ns: int) -> str | None:
         """What the pose stamped ``t_ns`` still lacks: "goal", "scan" or None.
@@ -190,6 +213,7 @@ class AgentNode:
         if lacking is not None and not force:
             return
         self._pose_msg = None
+        self._last_stamp = stamp
         pose = pose_xy_yaw(msg)
         if self._scan_ns is not None and self._scan_pose is None:
             # The pose stamped like the scan is where it was taken from; a scan whose
@@ -228,6 +252,8 @@ class AgentNode:
                 self._try_answer(force=True)
             if not self._world_missing and now - self._last_pose_wall > self.world_timeout:
                 self._world_missing = True
+                # Whatever drives this robot (a bridged ROS 2 base, say) must not keep going.
+                self._cmd.put(self._twist(self._last_stamp, 0.0, 0.0))
                 self._say_once("world", f"no pose for {self.world_timeout} s; waiting for a world")
                 self._warned.discard("world")
 

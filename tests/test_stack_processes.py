@@ -159,7 +159,7 @@ def test_ctrl_c_ends_every_child_process(tmp_path):
     assert _processes_mentioning(prefix) == []
 
 
-def test_a_dying_agent_stops_the_run_with_a_clear_status(tmp_path):
+def test_a_dying_agent_is_reported_and_the_run_goes_on(tmp_path):
     prefix = f"dies{os.getpid()}"
     proc = subprocess.Popen(
         [
@@ -194,9 +194,10 @@ def test_a_dying_agent_stops_the_run_with_a_clear_status(tmp_path):
     assert agents
     time.sleep(2.0)
     os.kill(agents[0], signal.SIGKILL)
-    _, err = proc.communicate(timeout=30)
-    assert proc.returncode == 2
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 3  # the run ended, but a process it started died
     assert "agent tb2 exited" in err
+    assert "process died: agent tb2" in out
     time.sleep(0.5)
     assert _processes_mentioning(prefix) == []
 

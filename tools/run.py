@@ -4,8 +4,14 @@ Starts, as separate OS processes, a Zenoh router on a free loopback port, a reco
 (unless ``--no-record``), the world, and one agent per robot; shows progress; ends by
 itself when the world ends the run (every goal reached, or the duration is over);
 prints a per-robot table and exits 0 when the scenario's ``[expect]`` holds (or it has
-none), 1 when not, 2 on errors (a broken scenario, a process that died). Every child
-process ends with it, also on Ctrl-C.
+none), 1 when not, 2 on errors (a broken scenario, the world or the recorder died), 3
+when the run ended but a process it started died on the way (``process_failures`` in
+the summary says which and when). Every child process ends with it, also on Ctrl-C.
+
+An agent that dies does not end the run: the world brakes its robot, which stays an
+obstacle for the others; with ``--respawn`` the launcher starts the agent again and it
+drives on. A router that dies is started again on the same endpoint, and every process
+reconnects by itself.
 
 The children's output goes to a log file beside the recording
 (``runs/<scenario>-<time>.log``).
@@ -30,7 +36,7 @@ from pathlib import Path
 
 from world.scenario import Scenario, ScenarioError, load_scenario
 
-EXIT_OK, EXIT_EXPECT, EXIT_ERROR = 0, 1, 2
+EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
 
 
 def free_port() -> int:
@@ -47,11 +53,14 @@ def zencbf_command(*args: str) -> list[str]:
 
 @dataclass
 class Child:
-    """One process the launcher started."""
+    """One process the launcher started, and how to start it again."""
 
     name: str
     proc: subprocess.Popen
+    args: list[str]
     essential: bool = True
+    restarts: int = 0
+    reported: bool = False
 
 
 @dataclass
@@ -70,6 +79,7 @@ class RunConfig:
     extra_agent_args: dict[str, list[str]] = field(default_factory=dict)
     view: bool = False
     view_port: int = 8080
+    respawn: bool = False
 
 
 class Launcher:
@@ -88,9 +98,9 @@ class Launcher:
         self.log = open(log_path, "ab", buffering=0)  # noqa: SIM115 - closed in close()
         self.log_path = log_path
 
-    def start(self, name: str, args: list[str], *, essential: bool = True) -> Child:
+    def _popen(self, args: list[str]) -> subprocess.Popen:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        proc = subprocess.Popen(
+        return subprocess.Popen(
             zencbf_command(*args),
             stdin=subprocess.DEVNULL,
             stdout=self.log,
@@ -98,9 +108,17 @@ class Launcher:
             env=env,
             start_new_session=True,  # Ctrl-C reaches the launcher only; it stops the rest
         )
-        child = Child(name, proc, essential)
+
+    def start(self, name: str, args: list[str], *, essential: bool = True) -> Child:
+        child = Child(name, self._popen(args), args, essential)
         self.children.append(child)
         return child
+
+    def restart(self, child: Child) -> None:
+        """Start ``child``'s command again in place of the process that ended."""
+        child.proc = self._popen(child.args)
+        child.restarts += 1
+        child.reported = False
 
     def start_all(self) -> Child:
         """Start router, recorder, agents and world; return the world's child."""
@@ -111,7 +129,7 @@ class Launcher:
         if cfg.record is not None:
             cfg.record.parent.mkdir(parents=True, exist_ok=True)
             rec_args = ["record", "-o", str(cfg.record), "--scenario", str(self.scenario_file)]
-            self.start("recorder", [*rec_args, "--quiet", *conn])
+            self.start("recorder", [*rec_args, "--quiet", *conn], essential=False)
         if cfg.view:
             self.start("viewer", ["view", *conn, "--port", str(cfg.view_port)], essential=False)
         for r in cfg.scenario.robots:
@@ -124,12 +142,14 @@ class Launcher:
             world_args += ["--timeout", str(cfg.timeout)]
         return self.start("world", [*world_args, *conn, *cfg.extra_world_args])
 
-    def dead_child(self) -> Child | None:
-        """An essential child (other than the world) that has exited, if any."""
+    def newly_dead(self) -> list[Child]:
+        """Children other than the world that exited since the last call."""
+        dead = []
         for c in self.children:
-            if c.essential and c.name != "world" and c.proc.poll() is not None:
-                return c
-        return None
+            if c.name != "world" and not c.reported and c.proc.poll() is not None:
+                c.reported = True
+                dead.append(c)
+        return dead
 
     def stop_all(self, *, grace: float = 3.0) -> None:
         """SIGTERM every child still running (recorder last), then SIGKILL stragglers."""
@@ -219,7 +239,7 @@ def format_table(summary: dict) -> str:
     """The per-robot table ``zencbf run`` and ``zencbf report`` print."""
     head = (
         f"{'robot':<8} {'variant':<13} {'reached':>7} {'t_reach':>8} {'min_clr':>8} "
-        f"{'contacts':>8} {'path':>6} {'circ_s':>7} {'lost':>4}"
+        f"{'contacts':>8} {'path':>6} {'circ_s':>7} {'lost':>4} {'rejoin':>6}"
     )
     rows = [head, "-" * len(head)]
     for r in summary["robots"]:
@@ -227,7 +247,8 @@ def format_table(summary: dict) -> str:
         rows.append(
             f"{r['name']:<8} {r.get('variant', ''):<13} {'yes' if r['reached'] else 'no':>7} "
             f"{t:>8} {r['min_clearance']:8.3f} {r['contacts']:8d} {r['path_length']:6.2f} "
-            f"{r.get('circulation_s', 0.0):7.2f} {r.get('agent_lost', 0):4d}"
+            f"{r.get('circulation_s', 0.0):7.2f} {r.get('agent_lost', 0):4d} "
+            f"{r.get('restarts', 0):6d}"
         )
     ok = "success" if summary["success"] else "FAILED"
     rows.append(
@@ -236,6 +257,10 @@ def format_table(summary: dict) -> str:
     )
     for v in summary.get("violations", []):
         rows.append(f"expect violated: {v}")
+    for f in summary.get("process_failures", []):
+        rows.append(
+            f"process died: {f['process']} (status {f['status']}) at {f['wall_s']:.1f} s wall"
+        )
     return "\n".join(rows)
 
 
@@ -243,6 +268,7 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
     """Run ``cfg`` to its end; return (exit code, summary or None on error)."""
     t0 = time.monotonic()
     interrupted = threading.Event()
+    failures: list[dict] = []
     previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     prev_term = signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
     with tempfile.TemporaryDirectory(prefix="zencbf-run-") as tmp:
@@ -260,9 +286,23 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
                 if interrupted.is_set():
                     failure = "interrupted"
                     break
-                dead = launcher.dead_child()
-                if dead is not None:
-                    failure = f"{dead.name} exited with status {dead.proc.returncode}"
+                for dead in launcher.newly_dead():
+                    failures.append(
+                        {
+                            "process": dead.name,
+                            "status": dead.proc.returncode,
+                            "wall_s": round(time.monotonic() - t0, 3),
+                        }
+                    )
+                    what = f"{dead.name} exited with status {dead.proc.returncode}"
+                    if dead.name == "router" or (cfg.respawn and dead.name.startswith("agent")):
+                        print(f"warning: {what}; starting it again", file=sys.stderr)
+                        launcher.restart(dead)
+                    elif dead.essential and not dead.name.startswith("agent"):
+                        failure = what
+                    else:
+                        print(f"warning: {what}; the run goes on", file=sys.stderr)
+                if failure is not None:
                     break
                 time.sleep(0.05)
             if failure is None and world.proc.returncode != 0:
@@ -291,6 +331,9 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
     summary["record"] = str(cfg.record) if cfg.record else None
     summary["log"] = str(cfg.log) if cfg.log else None
     summary["endpoint"] = launcher.endpoint
+    summary["process_failures"] = failures
+    if failures:
+        return EXIT_CHILD_DIED, summary
     return (EXIT_OK if summary["expect_ok"] else EXIT_EXPECT), summary
 
 
@@ -320,6 +363,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="use this existing router instead of starting one (e.g. tcp/127.0.0.1:7447)",
     )
     parser.add_argument("--prefix", default="zencbf", help="key prefix of this run")
+    parser.add_argument(
+        "--respawn", action="store_true", help="start an agent again when its process dies"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -349,6 +395,7 @@ def main(args: argparse.Namespace) -> int:
         timeout=args.timeout,
         view=args.view,
         view_port=args.port,
+        respawn=args.respawn,
     )
     code, summary = run_scenario(cfg)
     if summary is None:

@@ -1,0 +1,202 @@
+"""Faults through the real processes: a killed agent, a restarted agent, router and world loss."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from schemas.codec import decode
+from schemas.helpers import pose_xy_yaw
+from schemas.messages import Clock, PoseStamped
+from tests.test_stack_processes import _processes_mentioning, _spawn, _stop
+from tools.run import free_port
+from tools.zenoh_conf import make_config
+
+pytestmark = pytest.mark.stack
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+class Watch:
+    """Follows the world's clock and one robot's poses (wall time of each change)."""
+
+    def __init__(self, session: zenoh.Session, prefix: str, robot: str) -> None:
+        self.sim_t = 0.0
+        self.moves: list[float] = []  # wall times at which the robot's pose changed
+        self._last = None
+        self._lock = threading.Lock()
+        session.declare_subscriber(f"{prefix}/world/clock", self._on_clock)
+        session.declare_subscriber(f"{prefix}/{robot}/pose", self._on_pose)
+
+    def _on_clock(self, sample: zenoh.Sample) -> None:
+        self.sim_t = decode(Clock, sample.payload).clock.to_sec()
+
+    def _on_pose(self, sample: zenoh.Sample) -> None:
+        p = pose_xy_yaw(decode(PoseStamped, sample.payload))
+        with self._lock:
+            if (
+                self._last is not None
+                and max(abs(a - b) for a, b in zip(p, self._last, strict=True)) > 1e-9
+            ):
+                self.moves.append(time.monotonic())
+            self._last = p
+
+    def wait_sim(self, t: float, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while self.sim_t < t:
+            assert time.monotonic() < deadline, f"sim time stuck at {self.sim_t}"
+            time.sleep(0.01)
+
+
+def _run(tmp_path: Path, ep: str, prefix: str, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tools.cli",
+            "run",
+            "swap4",
+            "--realtime",
+            "--no-record",
+            "--quiet",
+            "--runs-dir",
+            str(tmp_path),
+            "--connect",
+            ep,
+            "--prefix",
+            prefix,
+            "--summary",
+            str(tmp_path / "summary.json"),
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        text=True,
+    )
+
+
+def _agent_pid(prefix: str, robot: str) -> int:
+    for pid in _processes_mentioning(prefix):
+        if f"--robot {robot} " in _cmdline(pid):
+            return pid
+    raise AssertionError(f"no agent process for {robot}")
+
+
+def _kill_agent_after_3s(tmp_path: Path, *extra: str) -> tuple[dict, float, Watch, str]:
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    prefix = f"fault{os.getpid()}{len(extra)}"
+    router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+    try:
+        with zenoh.open(make_config(connect=[ep])) as session:
+            watch = Watch(session, prefix, "tb2")
+            run = _run(tmp_path, ep, prefix, *extra)
+            watch.wait_sim(3.0)
+            os.kill(_agent_pid(prefix, "tb2"), signal.SIGKILL)
+            killed = time.monotonic()
+            out, err = run.communicate(timeout=90)
+    finally:
+        _stop(router)
+    return json.loads((tmp_path / "summary.json").read_text()), killed, watch, out + err
+
+
+def test_killed_agent_is_braked_at_once_and_the_others_finish(tmp_path):
+    s, killed, watch, out = _kill_agent_after_3s(tmp_path)
+    stopped_after = max((t for t in watch.moves), default=killed) - killed
+    assert stopped_after <= 0.5, f"tb2 still moved {stopped_after:.2f} s after its agent died"
+    robots = {r["name"]: r for r in s["robots"]}
+    assert robots["tb2"]["agent_lost"] == 1 and not robots["tb2"]["reached"]
+    assert all(robots[n]["reached"] for n in ("tb0", "tb1", "tb3")), out
+    assert s["contacts"] == 0
+    assert any(e["kind"] == "agent_lost" and e["robot"] == "tb2" for e in s["events"])
+
+
+def test_a_restarted_agent_takes_over_and_finishes(tmp_path):
+    s, _, _, out = _kill_agent_after_3s(tmp_path, "--respawn")
+    robots = {r["name"]: r for r in s["robots"]}
+    assert robots["tb2"]["agent_lost"] == 1 and robots["tb2"]["restarts"] == 1
+    assert all(r["reached"] for r in s["robots"]), out
+    assert s["contacts"] == 0
+    assert [f["process"] for f in s["process_failures"]] == ["agent tb2"]
+
+
+def test_the_run_survives_a_router_restart(tmp_path):
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    prefix = f"router{os.getpid()}"
+    router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+    try:
+        with zenoh.open(make_config(connect=[ep])) as session:
+            watch = Watch(session, prefix, "tb0")
+            run = _run(tmp_path, ep, prefix)
+            watch.wait_sim(2.0)
+            router.kill()
+            router.wait()
+            time.sleep(1.0)
+            router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+            out, err = run.communicate(timeout=120)
+    finally:
+        _stop(router)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert all(r["reached"] for r in s["robots"]), out + err
+    assert s["contacts"] == 0
+
+
+def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
+    scenario = tmp_path / "headon2.toml"
+    scenario.write_text(
+        subprocess.run(
+            [sys.executable, "-m", "tools.cli", "scenarios", "headon2", "--toml"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    )
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    log = tmp_path / "log.txt"
+    conn = ["--connect", ep]
+    router = _spawn("router", "--listen", ep, log=log)
+    agents = [
+        _spawn(
+            "agent",
+            "--robot",
+            n,
+            "--scenario",
+            str(scenario),
+            "--world-timeout",
+            "0.5",
+            *conn,
+            log=log,
+        )
+        for n in ("tb0", "tb1")
+    ]
+    first = _spawn("world", str(scenario), "--realtime", *conn, log=log)
+    try:
+        with zenoh.open(make_config(connect=[ep])) as session:
+            Watch(session, "zencbf", "tb0").wait_sim(2.0)
+        first.kill()
+        first.wait()
+        time.sleep(1.5)  # agents notice (0.5 s), command zero and keep running
+        assert all(a.poll() is None for a in agents)
+        summary = tmp_path / "summary.json"
+        second = _spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
+        assert second.wait(timeout=60) == 0, log.read_text()
+    finally:
+        _stop(*agents, first, router)
+    s = json.loads(summary.read_text())
+    assert all(r["reached"] for r in s["robots"])
+    text = log.read_text()
+    assert "waiting for a world" in text and "filter reset" in text
