@@ -137,6 +137,7 @@ class SafetyFilter:
             robot_radius=params.robot_radius,
         )
         self._b = params.b
+        self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self.reset()
 
     def reset(self) -> None:
@@ -217,9 +218,12 @@ class SafetyFilter:
         reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
         if not reading.ok:
             return self._refuse("bad_scan", reading.reason, reading.n_invalid)
+        reason = reading.reason
 
-        lx = px + p.lookahead * math.cos(th)
-        ly = py + p.lookahead * math.sin(th)
+        cos_th = math.cos(th)
+        sin_th = math.sin(th)
+        lx = px + p.lookahead * cos_th
+        ly = py + p.lookahead * sin_th
         unx, uny = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
         spec = self.spec
         n_detected = len(reading.rays)
@@ -239,14 +243,22 @@ class SafetyFilter:
             status = "no_obstacle"
         else:
             directions = self._table.unit[reading.rays]
-            directions *= complex(math.cos(sth), math.sin(sth))
+            rot = (
+                complex(cos_th, sin_th)
+                if scan_pose is None
+                else complex(math.cos(sth), math.sin(sth))
+            )
+            directions *= rot
             local = self._gp.from_rays(directions, reading.ranges, lx - sx, ly - sy)
             h = local.h
             ghx, ghy = local.grad
             beta = local.beta
             if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
                 return self._refuse("bad_scan", "the GP of this scan is not finite")
-            points = local.points + (sx, sy)
+            origin = self._origin
+            origin[0] = sx
+            origin[1] = sy
+            points = local.points + origin
 
             dist = math.hypot(px - gxg, py - gyg)
             state = self.hold_state
@@ -276,31 +288,31 @@ class SafetyFilter:
             else:
                 ux, uy = self._prev_u
                 status = "infeasible_kept_previous"
-                reading_reason = reading.reason
-                reason = res.status + (f"; {reading_reason}" if reading_reason else "")
+                reason = res.status + (f"; {reason}" if reason else "")
 
         self._prev_u = (ux, uy)
         v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
         vectors = np.array(((ghx, ghy), (unx, uny), (ux, uy), u_cir))
+        # positional: keyword construction of this 21-field record costs ~0.7 us a step
         return StepRecord(
-            variant=p.variant,
-            status=status,
-            reason=reason if status == "infeasible_kept_previous" else reading.reason,
-            h=h,
-            grad_h=vectors[0],
-            k_cir=k_cir,
-            k_sts=k_sts,
-            hold=self.hold_state.hold,
-            u_nom=vectors[1],
-            u=vectors[2],
-            v=v,
-            omega=omega,
-            n_points=len(points),
-            points=points,
-            n_detected=n_detected,
-            n_invalid=reading.n_invalid,
-            u_cir=vectors[3],
-            beta=beta,
-            qp_iterations=iterations,
-            qp_solver=qp_solver,
+            p.variant,
+            status,
+            reason,
+            h,
+            vectors[0],  # grad_h
+            k_cir,
+            k_sts,
+            self.hold_state.hold,
+            vectors[1],  # u_nom
+            vectors[2],  # u
+            v,
+            omega,
+            len(points),  # n_points
+            points,
+            n_detected,
+            reading.n_invalid,
+            vectors[3],  # u_cir
+            beta,
+            iterations,
+            qp_solver,
         )

@@ -358,13 +358,14 @@ class LidarSafety:
         row_bytes = mp >> 3
         alive = (1 << m) - 1
         kept: list[int] = []
+        keep = kept.append
         from_bytes = int.from_bytes
         while alive:
-            i = (alive & -alive).bit_length() - 1
-            kept.append(i)
+            lowest = alive & -alive
+            i = lowest.bit_length() - 1
+            keep(i)
             start = i * row_bytes
-            alive &= ~from_bytes(bits[start : start + row_bytes], "little")
-            alive &= ~(1 << i)
+            alive &= ~(from_bytes(bits[start : start + row_bytes], "little") | lowest)
         n = len(kept)
         kept.append(m)
         ext = np.array(kept)
