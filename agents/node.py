@@ -55,6 +55,8 @@ from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 AGENT_TOKEN = "agent"
 #: a scan this much older than the newest observation (ns) still belongs to the same run
 SCAN_SLACK_NS = 1_000_000_000
+#: recent poses kept (by stamp) to find where a delayed scan was taken
+POSE_HISTORY = 256
 
 
 def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> FilterRecord:
@@ -99,6 +101,7 @@ class AgentNode:
         goal: tuple[float, float] | None = None,
         world_timeout: float = 2.0,
         input_wait: float = 0.5,
+        scan_delay: float = 0.0,
         stop: threading.Event | None = None,
     ) -> None:
         keys.validate_robot_name(robot)
@@ -109,12 +112,14 @@ class AgentNode:
         self.world_timeout = world_timeout
         self.stop = stop or threading.Event()
         self.input_wait = input_wait
+        self.scan_delay_ns = int(round(scan_delay * 1e9))
         self._scan: np.ndarray | None = None
         self._scan_ns: int | None = None
         self._scan_period_ns = 0
         self._scan_pose: tuple[float, float, float] | None = None
         self._pose_msg: PoseStamped | None = None
         self._latest_ns: int | None = None
+        self._pose_hist: dict[int, tuple[float, float, float]] = {}
         self._last_stamp = Time()
         self._pose_since = 0.0
         self.stale_scans = 0
@@ -185,6 +190,7 @@ class AgentNode:
             self.filter.reset()
             self._scan = self._scan_ns = self._scan_pose = None
             self._pose_msg = None
+            self._pose_hist.clear()
             self._latest_ns = t_ns
         elif self._latest_ns is None or t_ns > self._latest_ns:
             self._latest_ns = t_ns
@@ -199,8 +205,10 @@ class AgentNode:
         if self.goal is None:
             return "goal"
         if self._scan_ns is None:
-            return "scan"
-        if self._scan_period_ns and t_ns >= self._scan_ns + self._scan_period_ns - 500_000:
+            # The first scan is captured at the start and published `delay` later.
+            return "scan" if t_ns >= self.scan_delay_ns - 500_000 else "first scan"
+        captured_by = t_ns - self.scan_delay_ns  # newest capture time published by now
+        if self._scan_period_ns and captured_by >= self._scan_ns + self._scan_period_ns - 500_000:
             return "scan"
         return None
 
@@ -210,19 +218,25 @@ class AgentNode:
             return
         stamp = msg.header.stamp
         lacking = self._waiting_for(_ns(stamp))
-        if lacking is not None and not force:
+        if lacking not in (None, "first scan") and not force:
             return
         self._pose_msg = None
         self._last_stamp = stamp
         pose = pose_xy_yaw(msg)
+        self._pose_hist[_ns(stamp)] = pose
+        while len(self._pose_hist) > POSE_HISTORY:
+            del self._pose_hist[next(iter(self._pose_hist))]
         if self._scan_ns is not None and self._scan_pose is None:
-            # The pose stamped like the scan is where it was taken from; a scan whose
-            # pose never came (joined late) is taken from the current pose.
-            self._scan_pose = pose
+            # The pose stamped like the scan is where it was taken from (a delayed scan
+            # looks it up in the recent poses); one whose pose never came (joined late)
+            # is taken from the current pose.
+            self._scan_pose = self._pose_hist.get(self._scan_ns, pose)
+        if lacking == "first scan":  # nothing can have arrived yet
+            self._cmd.put(self._twist(stamp, 0.0, 0.0))
+            return
         if lacking == "goal" or self._scan is None:
-            self._say_once(
-                f"no-{lacking}", f"no {lacking} after {self.input_wait} s; commanding zero"
-            )
+            what = "goal" if lacking == "goal" else "scan"
+            self._say_once(f"no-{what}", f"no {what} after {self.input_wait} s; commanding zero")
             self._cmd.put(self._twist(stamp, 0.0, 0.0))
             return
         if lacking == "scan":
@@ -294,21 +308,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--range", type=float, help="LiDAR range, m (default: scenario's, else 0.5)"
     )
     parser.add_argument(
+        "--scan-delay", type=float, help="LiDAR delay, s (default: scenario's, else 0)"
+    )
+    parser.add_argument(
         "--world-timeout", type=float, default=2.0, help="seconds without a pose before warning"
     )
     add_zenoh_arguments(parser)
 
 
-def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float]:
-    """Filter parameters and LiDAR (rays, range m) from the command line."""
+def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float, float]:
+    """Filter parameters and LiDAR (rays, range m, delay s) from the command line."""
     mapping: dict[str, Any] = {}
-    rays, rng = 360, 0.5
+    rays, rng, delay = 360, 0.5, 0.0
     if args.scenario:
         from world.scenario import load_scenario
 
         sc = load_scenario(args.scenario)
         mapping.update(sc.robot_params(args.robot))
-        rays, rng = sc.lidar.rays, sc.lidar.range
+        rays, rng, delay = sc.lidar.rays, sc.lidar.range, sc.lidar.delay
     if args.variant:
         mapping["variant"] = args.variant
     mapping.update(dict(args.set))
@@ -316,13 +333,14 @@ def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float
         FilterParams.from_mapping(mapping),
         args.rays if args.rays is not None else rays,
         args.range if args.range is not None else rng,
+        args.scan_delay if args.scan_delay is not None else delay,
     )
 
 
 def main(args: argparse.Namespace) -> int:
     try:
         keys.validate_robot_name(args.robot)
-        params, rays, rng = params_from_args(args)
+        params, rays, rng, delay = params_from_args(args)
     except (ParamError, ValueError, KeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -339,6 +357,7 @@ def main(args: argparse.Namespace) -> int:
             max_range=rng,
             goal=args.goal,
             world_timeout=args.world_timeout,
+            scan_delay=delay,
             stop=stop,
         )
         node.run()

@@ -61,3 +61,15 @@ def test_unknown_variant_is_refused_before_anything_starts(tmp_path):
     )
     assert proc.returncode == 2
     assert "variant" in proc.stderr
+
+
+def test_delayed_5hz_scans_still_resolve_swap4(tmp_path):
+    text = zencbf("scenarios", "swap4", "--toml").stdout
+    assert "period = 0.02\n" in text
+    text = text.replace("period = 0.02\n", "period = 0.2\ndelay = 0.04\n", 1)
+    path = tmp_path / "swap4_slow_lidar.toml"
+    path.write_text(text)
+    code, s = run_summary(tmp_path, str(path))
+    assert code == 0, s["violations"]
+    assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0
+    assert all(r["timeouts"] == 0 for r in s["robots"])

@@ -2,7 +2,8 @@
 
 One process simulates every robot of a scenario (:class:`world.sim.Sim`) and talks to
 the agents only through Zenoh keys (:mod:`schemas.keys`): per robot it publishes
-``scan`` (every LiDAR period), ``pose`` (every tick) and ``goal`` (at start, when it
+``scan`` (every LiDAR period, ``[lidar] delay`` after its capture, stamped with the
+capture time), ``pose`` (every tick) and ``goal`` (at start, when it
 changes, and once per simulated second), plus ``world/clock``, ``world/events`` and
 ``world/map``; it applies the ``cmd_vel`` it receives.
 
@@ -30,6 +31,7 @@ import signal
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -152,6 +154,7 @@ class WorldNode:
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
         self._scan_sent: dict[tuple[int, int], float] = {}
+        self._scan_queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._latency: list[float] = []
         self.wall_s = 0.0
         self.loop_s = 0.0
@@ -280,12 +283,17 @@ class WorldNode:
         stamp = Time.from_sec(t)
         self._pub[("world", "clock")].put(clock_msg(t))
         if self.sim.tick % self.scenario.scan_every == 0:
+            # Captured now, published `delay` later with the capture stamp.
+            due = self.sim.tick + self.scenario.scan_delay_ticks
+            self._scan_queue.append((due, t, self.sim.scans()))
+        if self._scan_queue and self._scan_queue[0][0] <= self.sim.tick:
             self._scan_sent[_stamp_key(stamp)] = time.monotonic()
             if len(self._scan_sent) > 256:
                 del self._scan_sent[next(iter(self._scan_sent))]
-            scans = self.sim.scans()
+        while self._scan_queue and self._scan_queue[0][0] <= self.sim.tick:
+            _, captured, scans = self._scan_queue.popleft()
             for i, n in enumerate(self.names):
-                msg = scan_msg(t, n, scans[i], **self._scan_args)
+                msg = scan_msg(captured, n, scans[i], **self._scan_args)
                 self._pub[(n, "scan")].put_bytes(encode(msg))
         for i, n in enumerate(self.names):
             x, y, th = self.sim.poses()[i]
