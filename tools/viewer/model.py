@@ -20,6 +20,7 @@ Filter states (the robot colours), decided per filter record by :func:`filter_st
 from __future__ import annotations
 
 import math
+import re
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -150,12 +151,17 @@ class RobotView:
 
 @dataclass
 class Snapshot:
-    """The run at sim time ``t`` (s): robots in name order, contact points (c, 2) in m."""
+    """The run at sim time ``t`` (s): robots in natural name order, contact points (c, 2) in m."""
 
     t: float
     robots: list[RobotView]
     contacts: np.ndarray
     running: bool = True
+
+
+def natural_key(name: str) -> tuple:
+    """Sort key putting ``tb2`` before ``tb10``."""
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name))
 
 
 def _yaw(q: Any) -> float:
@@ -278,16 +284,17 @@ class RunState:
         return max(self.clock, self.time_span()[1])
 
     def robot_names(self) -> list[str]:
-        """Robot names, sorted."""
+        """Robot names in natural order (tb2 before tb10)."""
         with self.lock:
-            return sorted(self.robots)
+            return sorted(self.robots, key=natural_key)
 
     def snapshot(self, t: float, *, trail_s: float = TRAIL_S) -> Snapshot:
         """The run at sim time ``t`` (s)."""
         with self.lock:
             events = [e for e in self.events if e.t <= t]
             views = [
-                self._view(self.robots[name], t, events, trail_s) for name in sorted(self.robots)
+                self._view(self.robots[name], t, events, trail_s)
+                for name in sorted(self.robots, key=natural_key)
             ]
             contacts = np.array(
                 [(e.x, e.y) for e in events if e.kind == "contact_start"], dtype=float

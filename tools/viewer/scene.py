@@ -263,10 +263,12 @@ class SceneView:
     def set_camera_top_down(self, bounds: tuple[float, ...], *, client: Any | None = None) -> None:
         """Look straight down on ``bounds`` (xmin, ymin, xmax, ymax) (m), +y up on screen."""
         xmin, ymin, xmax, ymax = bounds
-        cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-        half = max(xmax - xmin, (ymax - ymin) * 1.6, 0.5) / 2 + 0.4
+        # the panel covers about the right third of a 1280 px window: leave room for it
+        half_h = max((ymax - ymin) / 2, (xmax - xmin) / 2 / 1.1, 0.3) + 0.35
         fov = math.radians(50.0)
-        height = half / math.tan(fov / 2)
+        height = half_h / math.tan(fov / 2)
+        cx = (xmin + xmax) / 2 + 0.5 * half_h
+        cy = (ymin + ymax) / 2
         if client is None:
             cam = self.server.initial_camera
             cam.up = (0.0, 1.0, 0.0)

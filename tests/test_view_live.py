@@ -1,0 +1,100 @@
+"""The live source over a real loopback router: what it decodes and what it publishes."""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import pytest
+import zenoh
+
+from schemas import keys
+from schemas.bus import SeqPublisher
+from schemas.codec import decode
+from schemas.helpers import header, pose_msg
+from schemas.messages import PointStamped, WorldEvent
+from tools.viewer.live_source import LiveSource
+from tools.zenoh_conf import make_config
+
+PREFIX = "viewtest"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_for(predicate, timeout: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return bool(predicate())
+
+
+@pytest.fixture
+def router() -> Iterator[str]:
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    with zenoh.open(make_config(mode="router", listen=[endpoint])):
+        yield endpoint
+
+
+@contextmanager
+def client(endpoint: str) -> Iterator[zenoh.Session]:
+    with zenoh.open(make_config(connect=[endpoint])) as session:
+        yield session
+
+
+def test_the_live_state_keeps_the_newest_pose_of_each_robot(router):
+    with client(router) as viewer, client(router) as world, LiveSource(viewer, PREFIX) as live:
+        time.sleep(0.3)  # let the subscription reach the router
+        pub = SeqPublisher(world, keys.robot_key(PREFIX, "r0", "pose"))
+        for i in range(50):
+            pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
+
+        def newest() -> bool:
+            snap = live.state.snapshot(live.state.latest_time())
+            return bool(snap.robots) and snap.robots[0].x == pytest.approx(0.49)
+
+        assert _wait_for(newest)
+
+
+def test_only_the_latest_sample_of_a_frequent_key_is_decoded(router):
+    with client(router) as viewer, client(router) as world:
+        live = LiveSource(viewer, PREFIX, rate_hz=1e-3)  # drained by hand below
+        with live:
+            time.sleep(0.3)
+            live.drain()
+            pub = SeqPublisher(world, keys.robot_key(PREFIX, "r0", "pose"))
+            for i in range(50):
+                pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
+            assert _wait_for(lambda: live.received == 50)
+            assert live.drain() == 1
+            assert live.state.robots["r0"].pose.at(10.0)[1] == pytest.approx(0.49)
+
+
+def test_every_world_event_is_kept(router):
+    with client(router) as viewer, client(router) as world, LiveSource(viewer, PREFIX) as live:
+        time.sleep(0.3)
+        pub = SeqPublisher(world, keys.world_key(PREFIX, "events"))
+        for i in range(5):
+            pub.put(WorldEvent(header=header(0.1 * i, "world"), seq=i, kind="contact_start"))
+        assert _wait_for(lambda: len(live.state.events) == 5)
+
+
+def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):
+    got: list[PointStamped] = []
+    with client(router) as viewer, client(router) as agent, LiveSource(viewer, PREFIX) as live:
+        agent.declare_subscriber(
+            keys.robot_key(PREFIX, "r3", "goal"),
+            lambda s: got.append(decode(PointStamped, s.payload)),
+        )
+        time.sleep(0.3)
+        live.publish_goal("r3", 1.25, -0.5)
+        assert _wait_for(lambda: bool(got))
+    assert (got[0].point.x, got[0].point.y) == (1.25, -0.5)
+    assert got[0].header.frame_id == "world"
