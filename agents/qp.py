@@ -191,7 +191,7 @@ class CbfQp:
         *,
         bound: float,
         backend: str = "osqp",
-        eps: float = 1e-4,
+        eps: float = 1e-3,
         rho: float = 1.0,
         max_iter: int = 50,
     ) -> None:
