@@ -49,15 +49,18 @@ class RobotSeries:
     """Time series of one robot, each a 1-D float array; times in s (simulation time).
 
     ``pose``: columns t, x, y, theta (m, rad), shape (n, 4). ``scan``: t and the closest
-    return (m), shape (n, 2). ``filter``: t, k_cir, hold (0/1), |u|, |u_nom| (m/s),
-    shape (n, 5). ``goal``: (x, y) in m or None.
+    return (m), shape (n, 2). ``filter``: t, k_cir, hold (0/1), |u|, |u_nom| (m/s), k_sts
+    (m/s), shape (n, 6). ``goal``: (x, y) in m or None (the last one); ``goals``: every
+    goal message, columns t, x, y, shape (g, 3). ``variant``: the filter's variant.
     """
 
     name: str
     pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     scan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
+    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     goal: tuple[float, float] | None = None
+    goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    variant: str = ""
 
 
 @dataclass
@@ -132,6 +135,8 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     reader = LogReader(path)
     rows: dict[str, dict[str, list[list[float]]]] = {}
     goals: dict[str, tuple[float, float]] = {}
+    goal_log: dict[str, list[list[float]]] = {}
+    variants: dict[str, str] = {}
     static_map = None
     events: list[Any] = []
     undecodable = 0
@@ -176,10 +181,13 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
                     float(msg.hold),
                     float(np.hypot(*msg.u[:2])),
                     float(np.hypot(*msg.u_nom[:2])),
+                    msg.k_sts,
                 ]
             )
+            variants[owner] = msg.variant
         elif schema_name == GOAL:
             goals[owner] = (msg.point.x, msg.point.y)
+            goal_log.setdefault(owner, []).append([t, msg.point.x, msg.point.y])
     if prefix is None or not (rows or static_map):
         shown = ", ".join(sorted(topics_seen)[:5]) or "none"
         raise ValueError(
@@ -201,8 +209,10 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
             name=name,
             pose=_sorted(r["pose"], 4),
             scan=_sorted(r["scan"], 2),
-            filter=_sorted(r["filter"], 5),
+            filter=_sorted(r["filter"], 6),
             goal=goals.get(name),
+            goals=_sorted(goal_log.get(name, []), 3),
+            variant=variants.get(name, ""),
         )
     radius = getattr(static_map, "robot_radius", 0.0) or None
     return RunLog(

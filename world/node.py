@@ -153,6 +153,7 @@ class WorldNode:
         self._cmds = np.zeros((len(self.names), 2))
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
+        self._end_stamp: tuple[int, int] | None = None
         self._scan_sent: dict[tuple[int, int], float] = {}
         self._scan_queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._latency: list[float] = []
@@ -217,6 +218,8 @@ class WorldNode:
             return None
         if item.tag == "filter":
             book.variant = msg.variant
+            if self._end_stamp is not None and _stamp_key(msg.header.stamp) >= self._end_stamp:
+                return None  # answers the final state, after the last step
             if msg.hold or msg.k_sts > 0.0:
                 book.circulation_s += self.scenario.dt
             return None
@@ -365,6 +368,8 @@ class WorldNode:
             if self.opt.stop_at_goal and self._all_reached():
                 break
         self.loop_s = time.monotonic() - start_wall
+        # The final state goes on the wire too, so a log holds every pose the run had.
+        self._end_stamp = _stamp_key(self.publish_observations())
         self._drain(0.2)
         self.wall_s = time.monotonic() - t0
         summary = self.summary()
