@@ -129,6 +129,18 @@ class Launcher:
         if cfg.record is not None:
             cfg.record.parent.mkdir(parents=True, exist_ok=True)
             rec_args = ["record", "-o", str(cfg.record), "--scenario", str(self.scenario_file)]
+            run_params = {
+                "scenario": cfg.scenario.name,
+                "clock": "realtime" if cfg.realtime else "lockstep",
+                "duration": cfg.scenario.duration,
+                "prefix": cfg.prefix,
+                "endpoint": self.endpoint,
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                "robot_params": {
+                    r.name: cfg.scenario.robot_params(r.name) for r in cfg.scenario.robots
+                },
+            }
+            rec_args += ["--meta", f"run={json.dumps(run_params)}"]
             self.start("recorder", [*rec_args, "--quiet", *conn], essential=False)
         if cfg.view:
             self.start("viewer", ["view", *conn, "--port", str(cfg.view_port)], essential=False)
