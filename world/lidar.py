@@ -400,14 +400,22 @@ def apply_faults(
     top = np.float32(max_range)
     below = np.nextafter(top, np.float32(0.0))  # the largest reading that is still a return
     hit = out < top
-    if noise > 0:
-        e = rng.normal(0.0, noise, size=out.shape)
-        noisy = (out * (1.0 + e)).astype(np.float32)
-        out = np.where(hit, np.clip(noisy, np.float32(0.0), below), out)
+    shape = out.shape
+    if noise > 0:  # float32 throughout: half the cost, and 1e-7 relative is plenty
+        noisy = rng.standard_normal(shape, dtype=np.float32)
+        noisy *= np.float32(noise)
+        noisy += np.float32(1.0)
+        noisy *= out
+        np.maximum(noisy, np.float32(0.0), out=noisy)
+        np.minimum(noisy, below, out=noisy)
+        np.copyto(out, noisy, where=hit)
     if dropout > 0:
-        out[hit & (rng.random(out.shape) < dropout)] = top
+        out[hit & (rng.random(shape, dtype=np.float32) < dropout)] = top
     if outliers > 0:
-        wild = rng.random(out.shape) < outliers
+        wild = rng.random(shape, dtype=np.float32) < outliers
         k = int(np.count_nonzero(wild))
-        out[wild] = np.minimum(rng.uniform(0.0, max_range, size=k).astype(np.float32), below)
+        if k:
+            values = rng.random(k, dtype=np.float32)
+            values *= top
+            out[wild] = np.minimum(values, below)
     return out

@@ -422,7 +422,7 @@ class Sim:
                     noise=lidar.noise,
                     dropout=lidar.dropout,
                     outliers=lidar.outliers,
-                    rng=np.random.default_rng((self.seed, self.tick)),
+                    rng=np.random.Generator(np.random.PCG64((self.seed, self.tick))),
                 )
             self._scans = ranges
         return self._scans
