@@ -281,6 +281,7 @@ class LidarSafety:
         self._left_xy = self._left.view(np.complex128)[:, 0]  # x + i y of every row
         self._d2 = np.zeros(rows * rows)
         self._near = np.zeros(rows * rows, dtype=bool)
+        self._k = np.zeros((self.capacity + 1) ** 2)
         self._target = np.full(self.capacity, TARGET)
         self._scale = -0.5 / (length_scale * length_scale)
         # the Gram map scaled by -1/(2 ell^2): products are kernel exponents directly
@@ -290,6 +291,9 @@ class LidarSafety:
         self._s2 = sigma_f * sigma_f
         self._noise = sigma_y * sigma_y
         self._offset = 1.0 - robot_radius
+        # views into the buffers, made once per size: slicing costs as much as the math
+        self._views_m: dict[int, tuple] = {}
+        self._views_n: dict[int, tuple] = {}
 
     def __call__(
         self, points: np.ndarray, sq_norms: np.ndarray, qx: float, qy: float
@@ -307,11 +311,10 @@ class LidarSafety:
         m = self._check(len(points))
         if m == 0:
             return self._nothing()
-        mp = (m + 8) & ~7
         left = self._left
         left[:m, :2] = points
         left[:m, 2] = sq_norms
-        return self._evaluate(m, mp, qx, qy)
+        return self._evaluate(m, qx, qy)
 
     def from_rays(
         self, directions: np.ndarray, ranges: np.ndarray, qx: float, qy: float
@@ -327,10 +330,10 @@ class LidarSafety:
         m = self._check(len(ranges))
         if m == 0:
             return self._nothing()
-        mp = (m + 8) & ~7
-        np.multiply(directions, ranges, out=self._left_xy[:m])
-        np.multiply(ranges, ranges, out=self._left[:m, 2])
-        return self._evaluate(m, mp, qx, qy)
+        views = self._views_m.get(m) or self._make_views_m(m)
+        np.multiply(directions, ranges, out=views[0])
+        np.multiply(ranges, ranges, out=views[1])
+        return self._evaluate(m, qx, qy)
 
     def _check(self, m: int) -> int:
         if m > self.capacity:
@@ -342,42 +345,70 @@ class LidarSafety:
         nothing = np.zeros(0, dtype=np.intp)
         return LocalSafety(nothing, np.zeros((0, 2)), np.zeros(0), 1.0, (0.0, 0.0))
 
-    def _evaluate(self, m: int, mp: int, qx: float, qy: float) -> LocalSafety:
-        """Rows 0..m-1 of the left buffer hold [x, y, |p|^2, 1]; mp = m + 1 rounded up to 8."""
-        left = self._left[:mp]
+    def _make_views_m(self, m: int) -> tuple:
+        """Views for m input points: x + i y and |p|^2 of the inputs; the mp rows (inputs,
+        query, zero padding to a multiple of 8), the (mp, mp) exponents, the near mask
+        and its diagonal, and the bytes per packed row."""
+        mp = (m + 8) & ~7
+        views = (
+            self._left_xy[:m],
+            self._left[:m, 2],
+            self._left[:mp],
+            self._d2[: mp * mp].reshape(mp, mp),
+            self._d2[: mp * mp],
+            self._near[: mp * mp],
+            self._near[: mp * mp : mp + 1],
+            mp >> 3,
+        )
+        self._views_m[m] = views
+        return views
+
+    def _make_views_n(self, n: int) -> tuple:
+        """Views for n kept points: the (n+1, n+1) kernel block (query last), its
+        diagonal, the training matrix, the query's kernel row, and the targets."""
+        k = self._k[: (n + 1) * (n + 1)].reshape(n + 1, n + 1)
+        views = (k, k.ravel()[:: n + 2], k[:n, :n], k[n, :n], self._target[:n])
+        self._views_n[n] = views
+        return views
+
+    def _evaluate(self, m: int, qx: float, qy: float) -> LocalSafety:
+        """Rows 0..m-1 of the left buffer hold [x, y, |p|^2, 1]."""
+        views = self._views_m.get(m) or self._make_views_m(m)
+        _, _, left, d2, d2_flat, near, near_diagonal, row_bytes = views
         self._left_xy[m] = complex(qx, qy)
-        left[m, 2] = qx * qx + qy * qy
+        self._left[m, 2] = qx * qx + qy * qy
         # [x, y, |p|^2, 1] . s [-2x, -2y, 1, |p|^2] = s |a - b|^2 for every pair, with the
         # kernel's s = -1 / (2 ell^2): "within d_min" is "exponent >= s d_min^2"
         right = np.dot(self._gram, left.T)
-        d2 = self._d2[: mp * mp]
-        np.dot(left, right, out=d2.reshape(mp, mp))
-        near = self._near[: mp * mp]
-        np.greater_equal(d2, self._near_exp, out=near)
-        bits = np.packbits(near, bitorder="little").tobytes()
-        row_bytes = mp >> 3
-        alive = (1 << m) - 1
+        np.dot(left, right, out=d2)
+        np.greater_equal(d2_flat, self._near_exp, out=near)
+        near_diagonal[...] = True  # every point drops itself (also with d_min = 0)
+        # row i as a big-endian integer: column j is bit (8 row_bytes - 1 - j), so the
+        # first point still alive is the highest set bit
+        bits = np.packbits(near).tobytes()
+        width = row_bytes << 3
+        alive = ((1 << m) - 1) << (width - m)
         kept: list[int] = []
         keep = kept.append
         from_bytes = int.from_bytes
         while alive:
-            lowest = alive & -alive
-            i = lowest.bit_length() - 1
+            i = width - alive.bit_length()
             keep(i)
             start = i * row_bytes
-            alive &= ~(from_bytes(bits[start : start + row_bytes], "little") | lowest)
+            alive &= ~from_bytes(bits[start : start + row_bytes], "big")  # i and its near
         n = len(kept)
         kept.append(m)
         ext = np.array(kept)
         rows = left.take(ext, axis=0)  # kept points, then the query point
-        k = np.dot(rows, right.take(ext, axis=1))
+        k, diagonal, k_train, k_query, target = self._views_n.get(n) or self._make_views_n(n)
+        np.dot(rows, right.take(ext, axis=1), out=k)
         np.exp(k, out=k)
         if self._s2 != 1.0:
             k *= self._s2
-        k.ravel()[:: n + 2] = self._s2 + self._noise  # diagonal: k(x, x) + sigma_y^2
-        beta = _solve(k[:n, :n], self._target[:n])
+        diagonal[...] = self._s2 + self._noise  # k(x, x) + sigma_y^2
+        beta = _solve(k_train, target)
         # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
-        sx, sy, _, sw = np.dot(k[n, :n] * beta, rows[:n]).tolist()
+        sx, sy, _, sw = np.dot(k_query * beta, rows[:n]).tolist()
         il = self._inv_l2 * self._s2
         return LocalSafety(
             ext[:n],
