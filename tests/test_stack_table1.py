@@ -48,6 +48,7 @@ def test_swap4_is_resolved_by_the_published_filter(tmp_path):
     assert [r["reached"] for r in s["robots"]] == [True] * 4
     assert all(7.0 < r["t_reach"] < 12.0 for r in s["robots"])  # published: 8.3 s
     assert all(r["min_clearance"] > 0.0 for r in s["robots"])
+    assert not any(r["deadlock"] or r["livelock"] for r in s["robots"])
 
 
 def test_swap4_deadlocks_the_plain_cbf_qp(tmp_path):
@@ -57,3 +58,4 @@ def test_swap4_deadlocks_the_plain_cbf_qp(tmp_path):
     for r in s["robots"]:
         assert not r["reached"]
         assert r["final_distance"] > 0.8  # published: all four stuck 1.0 m from their goals
+        assert r["deadlock"] and not r["livelock"]

@@ -49,6 +49,8 @@ from world.sim import Sim
 
 #: the liveliness token each agent declares, relative to its robot namespace
 AGENT_TOKEN = "agent"
+#: a robot away from its goal slower than this (m/s) for STILL_FOR s is deadlocked
+STILL_SPEED, STILL_FOR = 0.01, 5.0
 #: default wall-clock timeouts (s) of the two clocks
 DEFAULT_TIMEOUT = {"lockstep": 2.0, "realtime": 0.5}
 
@@ -97,6 +99,11 @@ class RobotBook:
     last_cmd: tuple[float, float] = (0.0, 0.0)
     last_cmd_wall: float = -math.inf
     bad_messages: int = 0
+    sum_u: float = 0.0
+    sum_u_nom: float = 0.0
+    circulating: bool = False
+    circulating_t: float = -math.inf
+    deadlock_at: float | None = None
 
 
 @dataclass
@@ -154,6 +161,8 @@ class WorldNode:
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
         self._end_stamp: tuple[int, int] | None = None
+        window = max(1, int(round(STILL_FOR / scenario.dt)))
+        self._still_window = np.zeros((len(self.names), window, 2))
         self._scan_sent: dict[tuple[int, int], float] = {}
         self._scan_queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._latency: list[float] = []
@@ -220,8 +229,17 @@ class WorldNode:
             book.variant = msg.variant
             if self._end_stamp is not None and _stamp_key(msg.header.stamp) >= self._end_stamp:
                 return None  # answers the final state, after the last step
-            if msg.hold or msg.k_sts > 0.0:
+            # cbf-qp has no circulation row: its k_sts is only informative.
+            circulating = bool(msg.hold or (msg.k_sts > 0.0 and msg.variant != "cbf-qp"))
+            if circulating:
                 book.circulation_s += self.scenario.dt
+            t = msg.header.stamp.to_sec()
+            if t >= book.circulating_t:
+                book.circulating, book.circulating_t = circulating, t
+            reached = self.sim.stats()[self.index[robot]].reached_at
+            if reached is None or t < reached:
+                book.sum_u += float(np.hypot(msg.u[0], msg.u[1]))
+                book.sum_u_nom += float(np.hypot(msg.u_nom[0], msg.u_nom[1]))
             return None
         v, w = float(msg.twist.linear.x), float(msg.twist.angular.z)
         if not (math.isfinite(v) and math.isfinite(w)):
@@ -340,11 +358,33 @@ class WorldNode:
 
     def _step(self) -> None:
         info = self.sim.step(self._cmds)
+        self._watch_progress()
         for ev in info.events:
             name = self.names[ev.robot]
             self._event(ev.kind, name, ev.other, ev.position[0], ev.position[1])
         for i in np.flatnonzero(info.bad_command):
             self._event("bad_command", self.names[i], detail="non-finite command replaced by 0")
+
+    def _watch_progress(self) -> None:
+        """Flag a deadlock: away from its goal, the robot's centre moved less than
+        ``STILL_SPEED * STILL_FOR`` metres over the last ``STILL_FOR`` simulated seconds
+        (net displacement, so dithering in place counts as standing still)."""
+        tick = self.sim.tick
+        slot = tick % self._still_window.shape[1]
+        now = self.sim.poses()[:, :2]
+        if tick >= self._still_window.shape[1]:
+            moved = np.hypot(*(now - self._still_window[:, slot]).T)
+            stats = self.sim.stats()
+            for i in np.flatnonzero(moved < STILL_SPEED * STILL_FOR):
+                b = self.book[self.names[i]]
+                if b.deadlock_at is None and stats[i].reached_at is None:
+                    b.deadlock_at = self.sim.time
+                    self._event(
+                        "deadlock",
+                        self.names[i],
+                        detail=f"moved {moved[i]:.3f} m in the last {STILL_FOR} s",
+                    )
+        self._still_window[:, slot] = now
 
     def run(self) -> dict:
         """Run the scenario to its end (duration, all goals reached, or ``stop``)."""
@@ -446,6 +486,10 @@ class WorldNode:
                     "agent_lost": b.agent_lost,
                     "restarts": b.restarts,
                     "timeouts": b.timeouts,
+                    "slowdown": b.sum_u / b.sum_u_nom if b.sum_u_nom > 0 else None,
+                    "deadlock": b.deadlock_at is not None and s.reached_at is None,
+                    "deadlock_at": b.deadlock_at,
+                    "livelock": s.reached_at is None and b.circulating,
                     "bad_messages": b.bad_messages,
                 }
             )
