@@ -53,6 +53,7 @@ CONSTRAINT_TOL = 1e-9
 KKT_TOL = 1e-9
 
 _INF = float(_osqp.OSQP_INFTY)
+_SOLVED = int(_osqp.OSQP_SOLVED)
 
 
 def solve_exact(
@@ -234,6 +235,10 @@ class CbfQp:
         self._solver = _osqp.OSQPSolver(
             p, np.zeros(3), a, self._l_initial, self._u, 5, 3, self._settings
         )
+        # live views of the workspace's info and solution (each property access makes
+        # a new wrapper; these see every later solve)
+        self._info = self._solver.info
+        self._solution = self._solver.solution
 
     def _warm(self, ux: float, uy: float) -> None:
         self._solver.warm_start(np.array([ux, uy, 1.0]), self._zero_y)
@@ -310,13 +315,13 @@ class CbfQp:
         solver.update_data_mat(None, None, ax, None)
         solver.update_data_vec(q, lo, None)
         solver.solve()
-        info = solver.info
-        status = info.status
-        if status != "solved" or info.status_polish != 1:
+        info = self._info
+        if info.status_val != _SOLVED or info.status_polish != 1:
+            status = info.status
             if status == "solved":
                 status = "solved, polishing failed"
             return QpResult(False, math.nan, math.nan, status, "osqp", info.iter, status)
-        sol = solver.solution
+        sol = self._solution
         ux, uy, _ = sol.x.tolist()
         y0, y1, y2, y3, _ = sol.y.tolist()
         # KKT certificate of (ux, uy) for the rows a.u >= l (multiplier y <= 0) and the
