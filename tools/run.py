@@ -354,6 +354,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--variant", help="filter variant for every robot (overrides the file)")
     parser.add_argument("--duration", type=float, help="simulated seconds (overrides the file)")
     parser.add_argument(
+        "--lidar-model", help='LiDAR fault model for every robot, e.g. "robotarium" (overrides)'
+    )
+    parser.add_argument("--lidar-seed", type=int, help="seed of the LiDAR fault model")
+    parser.add_argument(
         "--realtime", action="store_true", help="wall-clock rate instead of lockstep"
     )
     parser.add_argument("--timeout", type=float, help="see `zencbf world --help`")
@@ -384,8 +388,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     try:
         scenario = load_scenario(args.scenario)
-        if args.variant is not None or args.duration is not None:
-            scenario = scenario.with_overrides(duration=args.duration, variant=args.variant)
+        lidar = {}
+        if args.lidar_model is not None:
+            lidar["model"] = args.lidar_model
+        if args.lidar_seed is not None:
+            lidar["seed"] = args.lidar_seed
+        if args.variant is not None or args.duration is not None or lidar:
+            scenario = scenario.with_overrides(
+                duration=args.duration, variant=args.variant, lidar=lidar or None
+            )
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
