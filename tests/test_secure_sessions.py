@@ -91,10 +91,15 @@ def test_agent_cannot_command_another_robot(sec: SecureRun) -> None:
 
 
 def test_agent_cannot_publish_observations_or_world_keys(sec: SecureRun) -> None:
-    with open_as(sec, "recorder") as recorder, open_as(sec, "agent:tb0") as agent:
+    with (
+        open_as(sec, "recorder") as recorder,
+        open_as(sec, "world") as world,
+        open_as(sec, "agent:tb0") as agent,
+    ):
         seen = Collector()
         recorder.declare_subscriber(f"{P}/**", seen)
-        time.sleep(0.2)  # let the recorder's subscription reach the router
+        # the world learns of the recorder's subscription once the router has it
+        wait_matched(world.declare_publisher(f"{P}/world/clock"))
         for key in ("tb0/scan", "tb0/pose", "tb1/goal", "world/clock", "world/events"):
             agent.put(f"{P}/{key}", b"forged")
         agent.put(f"{P}/tb0/filter", b"own")
@@ -121,6 +126,7 @@ def test_agent_receives_only_its_own_scan(sec: SecureRun) -> None:
             theirs.put(b"tb1 scan")
         own.put(b"tb0 scan")
         assert mine.wait_for(f"{P}/tb0/scan:PUT"), "the agent's own scan never arrived"
+        assert everything.wait_for(f"{P}/tb0/scan:PUT")
         assert recorded.wait_for(f"{P}/tb1/scan:PUT"), "tb1's scan was never published"
         assert other.keys == []
         assert everything.keys == [f"{P}/tb0/scan:PUT"]
