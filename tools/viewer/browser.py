@@ -12,11 +12,13 @@ Only the standard library and ``websockets`` (installed with viser) are used.
 from __future__ import annotations
 
 import base64
+import contextlib
 import itertools
 import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import tempfile
 import threading
@@ -62,7 +64,9 @@ class HeadlessPage:
             raise FileNotFoundError("no chromium on PATH: install Debian's `chromium` package")
         self.url = url
         self.size = size
-        self._profile = tempfile.TemporaryDirectory(prefix="zencbf-chromium-")
+        self._profile = tempfile.TemporaryDirectory(
+            prefix="zencbf-chromium-", ignore_cleanup_errors=True
+        )
         self._proc = subprocess.Popen(
             [
                 exe,
@@ -84,6 +88,7 @@ class HeadlessPage:
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             text=True,
+            start_new_session=True,  # its renderer and GPU processes end with it (close)
         )
         self._ids = itertools.count(1)
         self._ws: Any = None
@@ -144,6 +149,39 @@ class HeadlessPage:
                     raise BrowserError(f"{method} failed: {reply['error']}")
                 return reply.get("result", {})
 
+    def evaluate(self, expression: str) -> Any:
+        """Run JavaScript ``expression`` in the page; return its (JSON-able) value."""
+        result = self._call(
+            "Runtime.evaluate",
+            {"expression": expression, "returnByValue": True, "awaitPromise": True},
+            session=True,
+        )
+        if "exceptionDetails" in result:
+            raise BrowserError(f"page script failed: {result['exceptionDetails']}")
+        return result.get("result", {}).get("value")
+
+    def click(self, x: float, y: float) -> None:
+        """A left click at viewport pixel (x, y) (press, then release)."""
+        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
+            params: dict[str, Any] = {"type": kind, "x": x, "y": y}
+            if kind != "mouseMoved":
+                params.update(
+                    button="left", clickCount=1, buttons=1 if kind == "mousePressed" else 0
+                )
+            self._call("Input.dispatchMouseEvent", params, session=True)
+
+    def dismiss_notifications(self) -> int:
+        """Close the toasts viser shows (e.g. "Software WebGL rendering detected");
+        return how many were closed."""
+        return int(
+            self.evaluate(
+                "(() => { const b = document.querySelectorAll("
+                "'.mantine-Notification-root button, .mantine-Notification-closeButton');"
+                " b.forEach(x => x.click()); return b.length; })()"
+            )
+            or 0
+        )
+
     def screenshot(self) -> bytes:
         """The viewport now, as PNG bytes."""
         data = self._call("Page.captureScreenshot", {"format": "png"}, session=True)["data"]
@@ -164,13 +202,14 @@ class HeadlessPage:
             except Exception:
                 pass
             self._ws = None
-        if self._proc.poll() is None:
-            self._proc.terminate()
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(self._proc.pid, sig)  # the group this Chromium leads, nothing else
             try:
                 self._proc.wait(timeout=5)
+                break
             except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait()
+                continue
         self._profile.cleanup()
 
     def __enter__(self) -> HeadlessPage:

@@ -119,7 +119,6 @@ class Panel:
             with self.lock:
                 self.controls.heat = bool(self.heat.value)
 
-        self.status_md = gui.add_markdown("")
         self.plots = {
             key: gui.add_uplot(
                 (np.zeros(2), np.zeros(2)),
@@ -136,6 +135,7 @@ class Panel:
                 ("u", "|u| (m/s)", "#d95f02"),
             )
         }
+        self.status_md = gui.add_markdown("")
         self._last_status = ""
 
     def set_names(self, names: list[str]) -> None:

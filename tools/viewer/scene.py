@@ -160,6 +160,9 @@ class SceneView:
         self._names: list[str] = []
         self.scene.set_up_direction("+z")
         self.scene.configure_default_lights(enabled=True)
+        # no HDR environment: its software decode keeps the canvas faded for seconds
+        self.scene.configure_environment_map(None)
+        self.scene.add_light_ambient("/light", intensity=2.5)  # lit meshes show their colour
         self.scene.world_axes.visible = False
         self._bodies = self.scene.add_point_cloud(
             "/robots/bodies",
@@ -264,7 +267,7 @@ class SceneView:
         """Look straight down on ``bounds`` (xmin, ymin, xmax, ymax) (m), +y up on screen."""
         xmin, ymin, xmax, ymax = bounds
         # the panel covers about the right third of a 1280 px window: leave room for it
-        half_h = max((ymax - ymin) / 2, (xmax - xmin) / 2 / 1.1, 0.3) + 0.35
+        half_h = max((ymax - ymin) / 2, (xmax - xmin) / 2 / 1.1, 0.3) + 0.5
         fov = math.radians(50.0)
         height = half_h / math.tan(fov / 2)
         cx = (xmin + xmax) / 2 + 0.5 * half_h
@@ -276,8 +279,8 @@ class SceneView:
             cam = client.camera
             cam.up_direction = (0.0, 1.0, 0.0)
         cam.fov = fov
-        cam.position = (cx, cy - 1e-3 * height, height)
         cam.look_at = (cx, cy, 0.0)
+        cam.position = (cx, cy - 1e-3 * height, height)
 
     # ---- dynamic --------------------------------------------------------------------
 
