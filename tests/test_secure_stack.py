@@ -1,0 +1,103 @@
+"""A whole run under the generated ACL, each process with its own role's config.
+
+Router, recorder, world and one agent per robot are separate OS processes started
+with ``--zenoh-config`` files from :class:`tools.secure.SecureRun`; the run must
+finish as it does without access control, so the ACL lets every legitimate message
+through (liveliness, matching status, observations, commands, the recording).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from tools.secure import SecureRun
+from world.scenario import load_scenario
+
+pytestmark = pytest.mark.stack
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def zencbf(log: Path, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "tools.cli", *args],
+        stdin=subprocess.DEVNULL,
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+
+
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in reversed(procs):
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def logs(tmp_path: Path) -> str:
+    return "\n".join(
+        f"--- {f.name}\n{f.read_text(errors='replace')}" for f in tmp_path.glob("*.log")
+    )
+
+
+def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -> None:
+    scenario = load_scenario("headon2")
+    sec = SecureRun.create(scenario, tmp_path / "sec", listen=f"tcp/127.0.0.1:{free_port()}")
+    scenario_file = tmp_path / "headon2.toml"
+    scenario_file.write_text(scenario.source_text)
+    summary, record = tmp_path / "summary.json", tmp_path / "run.mcap"
+    conf = sec.client_config_path
+    procs = [
+        zencbf(tmp_path / "router.log", "router", "--zenoh-config", str(sec.router_config_path))
+    ]
+    try:
+        procs.append(
+            zencbf(
+                tmp_path / "recorder.log",
+                *("record", "-o", str(record), "--scenario", str(scenario_file), "--quiet"),
+                *("--zenoh-config", str(conf("recorder"))),
+            )
+        )
+        for r in scenario.robot_names():
+            procs.append(
+                zencbf(
+                    tmp_path / f"agent-{r}.log",
+                    *("agent", "--robot", r, "--scenario", str(scenario_file)),
+                    *("--zenoh-config", str(conf(f"agent:{r}"))),
+                )
+            )
+        world = zencbf(
+            tmp_path / "world.log",
+            *("world", str(scenario_file), "--summary", str(summary)),
+            *("--zenoh-config", str(conf("world")), "--wait-agents", "60"),
+        )
+        procs.append(world)
+        assert world.wait(timeout=180) == 0, logs(tmp_path)
+    finally:
+        stop(procs)
+    result = json.loads(summary.read_text())
+    assert result["success"], logs(tmp_path)
+    assert all(r["reached"] for r in result["robots"])
+    assert result["contacts"] == 0
+    with record.open("rb") as f:
+        topics = {channel.topic for _, channel, _ in make_reader(f).iter_messages()}
+    expected = {
+        f"zencbf/{r}/{t}" for r in scenario.robot_names() for t in ("scan", "pose", "cmd_vel")
+    }
+    assert expected | {"zencbf/world/clock"} <= topics
