@@ -1,0 +1,168 @@
+"""Across machines: router and world on one "host", the agents on another.
+
+The two hosts are network namespaces this test makes (``ip netns add``), joined by a
+veth pair with private addresses that exist only inside them: 10.200.0.1 (router and
+world) and 10.200.0.2 (the four agents of ``swap4``). The agents reach the router only
+over that link. The run must complete (world ``--summary``: every robot reached its
+goal), once over plain TCP and once with the generated credentials and ACL
+(:class:`tools.secure.SecureRun`), which is how agents run on other hosts by hand.
+
+Skips, saying why, where namespaces cannot be made (not root, no ``ip``, EPERM).
+The namespaces (and so the veth pair) are always deleted afterwards.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from tools.secure import SecureRun
+from world.scenario import load_scenario
+
+pytestmark = pytest.mark.stack
+
+HOST_A, HOST_B = "10.200.0.1", "10.200.0.2"
+PORT = 7447
+
+
+@dataclass(frozen=True)
+class Hosts:
+    """Two namespaces: ``a`` holds HOST_A, ``b`` holds HOST_B."""
+
+    a: str
+    b: str
+
+
+def _ip(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["ip", *args], capture_output=True, text=True, timeout=30)
+
+
+def _must(*args: str) -> None:
+    proc = _ip(*args)
+    if proc.returncode != 0:
+        raise RuntimeError(f"ip {' '.join(args)} failed: {proc.stderr.strip()}")
+
+
+@pytest.fixture
+def hosts() -> Iterator[Hosts]:
+    if shutil.which("ip") is None:
+        pytest.skip("no `ip` command (install iproute2) to make network namespaces")
+    if os.geteuid() != 0:
+        pytest.skip("making network namespaces needs root")
+    tag = f"zcbf{os.getpid()}"
+    h = Hosts(a=f"{tag}a", b=f"{tag}b")
+    made: list[str] = []
+    try:
+        for ns in (h.a, h.b):
+            proc = _ip("netns", "add", ns)
+            if proc.returncode != 0:
+                pytest.skip(f"cannot make a network namespace here: {proc.stderr.strip()}")
+            made.append(ns)
+        veth_a, veth_b = f"{tag}va", f"{tag}vb"
+        proc = _ip("link", "add", veth_a, "type", "veth", "peer", "name", veth_b)
+        if proc.returncode != 0:
+            pytest.skip(f"cannot make a veth pair here: {proc.stderr.strip()}")
+        _must("link", "set", veth_a, "netns", h.a)
+        _must("link", "set", veth_b, "netns", h.b)
+        for ns, dev, addr in ((h.a, veth_a, HOST_A), (h.b, veth_b, HOST_B)):
+            _must("-n", ns, "addr", "add", f"{addr}/24", "dev", dev)
+            _must("-n", ns, "link", "set", dev, "up")
+            _must("-n", ns, "link", "set", "lo", "up")
+        yield h
+    finally:
+        for ns in made:  # deleting a namespace deletes its end of the veth pair, and so both
+            _ip("netns", "del", ns)
+
+
+def start(ns: str, log: Path, *args: str) -> subprocess.Popen:
+    """``zencbf ARGS`` inside namespace ``ns`` (``ip netns exec`` execs it: same pid)."""
+    return subprocess.Popen(
+        ["ip", "netns", "exec", ns, sys.executable, "-m", "tools.cli", *args],
+        stdin=subprocess.DEVNULL,
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+
+
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in reversed(procs):
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def logs(tmp_path: Path) -> str:
+    return "\n".join(
+        f"--- {f.name}\n{f.read_text(errors='replace')}" for f in tmp_path.glob("*.log")
+    )
+
+
+def test_the_agents_namespace_holds_only_its_own_address_and_reaches_the_other(
+    hosts: Hosts,
+) -> None:
+    own_addrs = _ip("-n", hosts.b, "-o", "addr", "show").stdout
+    assert HOST_B in own_addrs and HOST_A not in own_addrs
+    if shutil.which("ping") is None:
+        pytest.skip("no `ping` to check the link itself")
+    ping = subprocess.run(
+        ["ip", "netns", "exec", hosts.b, "ping", "-c", "1", "-W", "2", HOST_A],
+        capture_output=True,
+        timeout=30,
+    )
+    assert ping.returncode == 0, "the veth link does not carry packets"
+
+
+@pytest.mark.parametrize("secure", [False, True], ids=["plain", "secure"])
+def test_swap4_completes_with_agents_on_another_host(
+    hosts: Hosts, tmp_path: Path, secure: bool
+) -> None:
+    scenario = load_scenario("swap4")
+    scenario_file = tmp_path / "swap4.toml"
+    scenario_file.write_text(scenario.source_text)
+    summary = tmp_path / "summary.json"
+    endpoint = f"tcp/{HOST_A}:{PORT}"
+    if secure:
+        sec = SecureRun.create(scenario, tmp_path / "sec", listen=endpoint)
+        router_zenoh = ["--zenoh-config", str(sec.router_config_path)]
+
+        def zenoh_args(role: str) -> list[str]:
+            return ["--zenoh-config", str(sec.client_config_path(role))]
+    else:
+        router_zenoh = ["--listen", endpoint]
+
+        def zenoh_args(role: str) -> list[str]:
+            return ["--connect", endpoint]
+
+    procs = [start(hosts.a, tmp_path / "router.log", "router", *router_zenoh)]
+    try:
+        for r in scenario.robot_names():
+            args = ["agent", "--robot", r, "--scenario", str(scenario_file)]
+            procs.append(
+                start(hosts.b, tmp_path / f"agent-{r}.log", *args, *zenoh_args(f"agent:{r}"))
+            )
+        world = start(
+            hosts.a,
+            tmp_path / "world.log",
+            *("world", str(scenario_file), "--summary", str(summary), "--wait-agents", "60"),
+            *zenoh_args("world"),
+        )
+        procs.append(world)
+        assert world.wait(timeout=240) == 0, logs(tmp_path)
+    finally:
+        stop(procs)
+    result = json.loads(summary.read_text())
+    assert [r["reached"] for r in result["robots"]] == [True] * 4, logs(tmp_path)
+    assert result["success"] and result["contacts"] == 0
