@@ -57,6 +57,34 @@ def test_a_busy_port_moves_the_viewer_and_the_printed_url_is_served(tmp_path):
             proc.wait(timeout=10)
 
 
+def test_the_url_file_holds_the_url_printed(tmp_path):
+    log = _log(tmp_path / "run.mcap")
+    url_file = tmp_path / "url.txt"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tools.cli",
+            "view",
+            str(log),
+            "--port",
+            "0",
+            "--url-file",
+            str(url_file),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        printed = next(line for line in proc.stdout if line.startswith("viewer: http://"))
+        assert url_file.read_text().strip() == printed.split(" ", 1)[1].strip()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+
+
 def test_a_file_that_is_not_mcap_is_refused_with_the_reason(tmp_path, capsys):
     bad = tmp_path / "notes.mcap"
     bad.write_text("hello")

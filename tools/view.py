@@ -7,7 +7,8 @@ and ``--port``; viser moves to the next free port when that one is busy, so the 
 printed (``viewer: http://HOST:PORT``) is the one actually served.
 
 ``--start-time S`` and ``--paused`` open a replay at sim time S, stopped (scripts and
-screenshots use them). The viewer runs until Ctrl-C (or SIGTERM); live, it keeps
+screenshots use them). ``--url-file FILE`` also writes the URL into FILE, for a launcher
+that sends the viewer's output to a log. The viewer runs until Ctrl-C (or SIGTERM); live, it keeps
 showing the last state after the run ends.
 """
 
@@ -18,6 +19,7 @@ import contextlib
 import signal
 import sys
 import threading
+from pathlib import Path
 from typing import Any
 
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
@@ -33,6 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--paused", action="store_true", help="replay: open paused")
     parser.add_argument("--speed", type=float, default=1.0, help="replay: playback speed (1)")
     parser.add_argument("--rate", type=float, default=15.0, help="scene updates per second (15)")
+    parser.add_argument(
+        "--url-file",
+        metavar="FILE",
+        help="also write the URL served into FILE (for launchers whose output is a log)",
+    )
     add_zenoh_arguments(parser)
 
 
@@ -40,7 +47,12 @@ def _serve(args: argparse.Namespace) -> Any:
     import viser
 
     server = viser.ViserServer(host=args.host, port=args.port, label="zencbf", verbose=False)
-    print(f"viewer: http://{server.get_host()}:{server.get_port()}", flush=True)
+    url = f"http://{server.get_host()}:{server.get_port()}"
+    if args.url_file:
+        tmp = Path(args.url_file + ".tmp")
+        tmp.write_text(url + "\n")
+        tmp.replace(args.url_file)  # readers never see a half-written file
+    print(f"viewer: {url}", flush=True)
     return server
 
 
@@ -77,7 +89,7 @@ def main(args: argparse.Namespace) -> int:
         viewer = Viewer(
             server,
             log.state,
-            title=f"replay of {args.file}",
+            title=f"replay of {Path(args.file).name}",
             start_time=args.start_time,
             paused=args.paused,
             speed=args.speed,
