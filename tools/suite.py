@@ -1,0 +1,813 @@
+"""``zencbf suite``: the deadlock benchmark suite through the real distributed stack.
+
+Runs every (variant, family, seed) of the plan as one ``zencbf run`` (router, world,
+one agent process per robot; lockstep clock), then reports per variant and family:
+success rate, contacts, minimum clearance, mean time to goal of the robots that
+reached it, slowdown (|u| / |u_nom| while driving to the goal), and how the robots
+that did not arrive failed: *deadlock* (stood still, speed < 1 cm/s, for the last
+5 s or more) or *livelock* (still circulating when the time budget ended).
+
+Output: a markdown table (``--md``), JSON with every run's summary (``--json``), and
+a progress bar on stderr (runs done / total, ETA). Families: see
+:mod:`tools.suite_families` and docs/suite.md. ``--quick`` is the CI slice
+(``swap-8`` x 3 seeds, one random trap, the paper's trap; ``ce-cbf`` only).
+
+Exit status: 0 when every run of the required variants (``--require``, default:
+all that ran) succeeded, 1 when one did not, 2 on bad arguments, 130 on Ctrl-C
+(the files then hold the runs done so far).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from tools.suite_families import FAMILIES, FamilyError, family
+
+#: Variants run by default, the default first.
+DEFAULT_VARIANTS: tuple[str, ...] = ("ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp")
+#: The CI slice: family -> seeds (0 .. n-1).
+QUICK_PLAN = "swap-8:3,trap-random:1,nonconvex-paper:1"
+#: A robot moving slower than this (m/s) stands still.
+STILL_SPEED = 0.01
+#: Standing still this long (s) at the end of a run, away from the goal, is a deadlock.
+DEADLOCK_AFTER = 5.0
+
+
+# ---------------------------------------------------------------------------
+# The plan
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the suite: a filter variant on scenario ``seed`` of ``family``."""
+
+    variant: str
+    family: str
+    seed: int
+
+    @property
+    def label(self) -> str:
+        return f"{self.variant} {self.family} s{self.seed}"
+
+
+def parse_families(text: str, *, default_seeds: int) -> list[tuple[str, int]]:
+    """``"swap-8:3,doorway"`` -> ``[("swap-8", 3), ("doorway", default_seeds)]``.
+
+    ``all`` is every family, ``swap`` every circle swap; ``NAME:K`` runs seeds 0..K-1.
+
+    Raises:
+        FamilyError: an unknown family or a bad seed count.
+    """
+    out: dict[str, int] = {}
+    for item in (p.strip() for p in text.split(",")):
+        if not item:
+            continue
+        name, _, count = item.partition(":")
+        try:
+            seeds = int(count) if count else default_seeds
+        except ValueError:
+            raise FamilyError(f"{item!r}: seed count must be a whole number (NAME:SEEDS)") from None
+        if seeds < 1:
+            raise FamilyError(f"{item!r}: seed count must be >= 1")
+        if name == "all":
+            names = list(FAMILIES)
+        elif name == "swap":
+            names = [n for n in FAMILIES if n.startswith("swap-")]
+        else:
+            names = [family(name).name]
+        for n in names:
+            out[n] = seeds
+    if not out:
+        raise FamilyError("no families given; e.g. --families swap-8,doorway (or 'all')")
+    return list(out.items())
+
+
+def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, int]]) -> list[RunSpec]:
+    """Every run, variant-major: for each variant, each family, seeds 0..K-1."""
+    return [
+        RunSpec(v, name, seed)
+        for v in variants
+        for name, seeds in families
+        for seed in range(seeds)
+    ]
+
+
+# ---------------------------------------------------------------------------
+# Watching a run: per-robot series from Zenoh
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class RobotSeries:
+    """What the suite saw of one robot during a run.
+
+    ``filter_t`` (s): stamps of its filter records, with ``u`` and ``u_nom`` (m/s,
+    the 2-norms of the rectified and nominal single-integrator inputs) and
+    ``circulating`` (hold or k_sts > 0). ``pose_t`` (s), ``x``, ``y`` (m): its poses.
+    """
+
+    filter_t: list[float] = field(default_factory=list)
+    u: list[float] = field(default_factory=list)
+    u_nom: list[float] = field(default_factory=list)
+    circulating: list[bool] = field(default_factory=list)
+    pose_t: list[float] = field(default_factory=list)
+    x: list[float] = field(default_factory=list)
+    y: list[float] = field(default_factory=list)
+
+
+class Observer:
+    """Subscribes to every robot's ``filter`` and ``pose`` of a run and keeps the series.
+
+    Stands in for world-side fields the summary does not have yet (see
+    docs/suite.md, "What the world could compute").
+    """
+
+    def __init__(self, endpoint: str, prefix: str) -> None:
+        self.endpoint, self.prefix = endpoint, prefix
+        self.robots: dict[str, RobotSeries] = {}
+        self.bad = 0
+        self._session: Any = None
+
+    def _series(self, robot: str) -> RobotSeries:
+        s = self.robots.get(robot)
+        if s is None:
+            s = self.robots[robot] = RobotSeries()
+        return s
+
+    def open(self) -> None:
+        import zenoh
+
+        from schemas import keys
+        from schemas.codec import DecodeError, decode
+        from schemas.messages import FilterRecord, PoseStamped
+        from tools.zenoh_conf import make_config
+
+        def robot_of(sample: zenoh.Sample) -> str | None:
+            try:
+                return keys.parse_key(self.prefix, str(sample.key_expr))[0]
+            except ValueError:
+                return None
+
+        def on_filter(sample: zenoh.Sample) -> None:
+            robot = robot_of(sample)
+            try:
+                msg = decode(FilterRecord, sample.payload)
+            except DecodeError:
+                self.bad += 1
+                return
+            if robot is None:
+                return
+            s = self._series(robot)
+            s.filter_t.append(msg.header.stamp.to_sec())
+            s.u.append(math.hypot(float(msg.u[0]), float(msg.u[1])))
+            s.u_nom.append(math.hypot(float(msg.u_nom[0]), float(msg.u_nom[1])))
+            s.circulating.append(bool(msg.hold or msg.k_sts > 0.0))
+
+        def on_pose(sample: zenoh.Sample) -> None:
+            robot = robot_of(sample)
+            try:
+                msg = decode(PoseStamped, sample.payload)
+            except DecodeError:
+                self.bad += 1
+                return
+            if robot is None:
+                return
+            s = self._series(robot)
+            s.pose_t.append(msg.header.stamp.to_sec())
+            s.x.append(msg.pose.position.x)
+            s.y.append(msg.pose.position.y)
+
+        self._session = zenoh.open(make_config(connect=[self.endpoint]))
+        self._session.declare_subscriber(keys.all_robots_key(self.prefix, "filter"), on_filter)
+        self._session.declare_subscriber(keys.all_robots_key(self.prefix, "pose"), on_pose)
+
+    def close(self) -> None:
+        if self._session is not None:
+            with contextlib.suppress(Exception):
+                self._session.close()
+            self._session = None
+
+
+# ---------------------------------------------------------------------------
+# Metrics (pure functions of a summary and the series)
+# ---------------------------------------------------------------------------
+
+
+def slowdown(
+    t: Sequence[float], u: Sequence[float], u_nom: Sequence[float], t_reach: float | None
+) -> float | None:
+    """``sum |u| / sum |u_nom|`` over the filter steps before ``t_reach`` (all when None).
+
+    1.0: the filter let the nominal input through; 0.5: it halved the speed on
+    average. None when the nominal input was zero throughout (or no steps).
+    A ratio of sums, not a mean of ratios: near the goal ``|u_nom|`` goes to 0 and
+    single-step ratios would be meaningless.
+    """
+    num = den = 0.0
+    for ti, ui, ni in zip(t, u, u_nom, strict=True):
+        if t_reach is None or ti < t_reach:
+            num += ui
+            den += ni
+    return num / den if den > 0 else None
+
+
+def still_spans(
+    t: Sequence[float], x: Sequence[float], y: Sequence[float], *, speed: float = STILL_SPEED
+) -> tuple[float, float]:
+    """``(still at the end, longest still stretch)`` in seconds, from poses at stamps ``t``.
+
+    Between two consecutive poses the robot moved at ``distance / dt``; it stands
+    still while that is below ``speed`` (m/s). The first value is the time from the
+    last moment it moved to the last pose (the whole series if it never moved).
+    """
+    if len(t) < 2:
+        return 0.0, 0.0
+    longest = 0.0
+    since = t[0]
+    for k in range(1, len(t)):
+        dt = t[k] - t[k - 1]
+        if dt <= 0:
+            continue
+        if math.hypot(x[k] - x[k - 1], y[k] - y[k - 1]) >= speed * dt:
+            longest = max(longest, t[k - 1] - since)
+            since = t[k]
+    end = t[-1] - since
+    return end, max(longest, end)
+
+
+def robot_outcome(robot: dict, series: RobotSeries | None) -> dict:
+    """One robot's suite metrics from its summary entry, its series, or neither.
+
+    Fields the world reports itself (``slowdown``, ``still_s``, ``max_still_s``,
+    ``circulating_at_end``, ``deadlock``, ``livelock``) win over the series; what
+    neither gives is None. A robot that did not reach its goal is in ``deadlock``
+    when it stood still for the last :data:`DEADLOCK_AFTER` s or more, else in
+    ``livelock`` when it was circulating at the end, else just ``late``.
+    """
+    reached = bool(robot.get("reached"))
+    t_reach = robot.get("t_reach")
+    out: dict[str, Any] = {
+        "name": robot.get("name"),
+        "reached": reached,
+        "t_reach": t_reach,
+        "slowdown": robot.get("slowdown"),
+        "still_s": robot.get("still_s"),
+        "max_still_s": robot.get("max_still_s"),
+        "circulating_at_end": robot.get("circulating_at_end"),
+        "source": "world",
+    }
+    if series is not None:
+        if out["slowdown"] is None and series.filter_t:
+            out["slowdown"] = slowdown(series.filter_t, series.u, series.u_nom, t_reach)
+        if out["still_s"] is None and len(series.pose_t) >= 2:
+            if reached:
+                cut = sum(1 for ti in series.pose_t if ti <= t_reach)
+                at_end, longest = still_spans(series.pose_t[:cut], series.x[:cut], series.y[:cut])
+                out["still_s"], out["max_still_s"] = 0.0, longest
+            else:
+                at_end, longest = still_spans(series.pose_t, series.x, series.y)
+                out["still_s"], out["max_still_s"] = at_end, longest
+        if out["circulating_at_end"] is None and series.circulating:
+            out["circulating_at_end"] = series.circulating[-1]
+        out["source"] = "observer"
+    deadlock, livelock = robot.get("deadlock"), robot.get("livelock")
+    if deadlock is None:
+        if reached:
+            deadlock = False
+        elif out["still_s"] is not None:
+            deadlock = out["still_s"] >= DEADLOCK_AFTER
+    if livelock is None:
+        if reached or deadlock:
+            livelock = False
+        elif out["circulating_at_end"] is not None:
+            livelock = bool(out["circulating_at_end"])
+    out["deadlock"], out["livelock"] = deadlock, livelock
+    out["late"] = not reached and deadlock is False and livelock is False
+    return out
+
+
+def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
+    """The run-level numbers the table aggregates (``summary`` None: the run failed)."""
+    if summary is None:
+        return {"ran": False, "success": False}
+    robots = summary.get("robots", [])
+    return {
+        "ran": True,
+        "success": bool(summary.get("success")),
+        "contacts": int(summary.get("contacts", 0)),
+        "min_clearance": min((r["min_clearance"] for r in robots), default=None),
+        "t_goal": [r["t_reach"] for r in robots if r.get("reached")],
+        "slowdown": [o["slowdown"] for o in outcomes if o.get("slowdown") is not None],
+        "deadlocks": sum(1 for o in outcomes if o.get("deadlock")),
+        "livelocks": sum(1 for o in outcomes if o.get("livelock")),
+        "unknown": sum(
+            1 for o in outcomes if not o["reached"] and None in (o["deadlock"], o["livelock"])
+        ),
+        "sim_s": summary.get("sim_s"),
+    }
+
+
+def aggregate(results: Sequence[dict]) -> list[dict]:
+    """One row per (variant, family), in the order they first appear in ``results``."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in results:
+        groups.setdefault((r["variant"], r["family"]), []).append(r)
+    rows = []
+    for (variant, fam), runs in groups.items():
+        m = [r["metrics"] for r in runs]
+        ran = [x for x in m if x["ran"]]
+        t_goal = [t for x in ran for t in x["t_goal"]]
+        slow = [s for x in ran for s in x["slowdown"]]
+        clearances = [x["min_clearance"] for x in ran if x["min_clearance"] is not None]
+        rows.append(
+            {
+                "variant": variant,
+                "family": fam,
+                "runs": len(runs),
+                "errors": len(runs) - len(ran),
+                "successes": sum(1 for x in m if x["success"]),
+                "success_pct": 100.0 * sum(1 for x in m if x["success"]) / len(runs),
+                "contacts": sum(x["contacts"] for x in ran),
+                "min_clearance": min(clearances) if clearances else None,
+                "mean_t_goal": sum(t_goal) / len(t_goal) if t_goal else None,
+                "slowdown": sum(slow) / len(slow) if slow else None,
+                "deadlocks": sum(x["deadlocks"] for x in ran),
+                "livelocks": sum(x["livelocks"] for x in ran),
+                "unknown": sum(x["unknown"] for x in ran),
+                "wall_s": sum(r["wall_s"] for r in runs),
+            }
+        )
+    return rows
+
+
+# ---------------------------------------------------------------------------
+# Output
+# ---------------------------------------------------------------------------
+
+
+def _num(x: float | None, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def markdown_table(rows: Sequence[dict]) -> str:
+    """The suite's table: one line per (variant, family)."""
+    head = (
+        "| variant | family | runs | success | contacts | min clearance (m) | mean t_goal (s) "
+        "| slowdown | deadlocks | livelocks | wall (s) |"
+    )
+    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        errors = f" ({r['errors']} failed to run)" if r["errors"] else ""
+        unknown = f" (+{r['unknown']}?)" if r["unknown"] else ""
+        lines.append(
+            f"| {r['variant']} | {r['family']} | {r['runs']}{errors} | {r['success_pct']:.0f} % "
+            f"| {r['contacts']} | {_num(r['min_clearance'], '.3f')} "
+            f"| {_num(r['mean_t_goal'], '.1f')} | {_num(r['slowdown'], '.2f')} "
+            f"| {r['deadlocks']}{unknown} | {r['livelocks']} | {r['wall_s']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def overview_table(rows: Sequence[dict]) -> str:
+    """Success % (contacts) with families as lines and variants as columns."""
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    families = list(dict.fromkeys(r["family"] for r in rows))
+    cell = {(r["variant"], r["family"]): r for r in rows}
+    lines = [
+        "| family | " + " | ".join(variants) + " |",
+        "|---|" + "---:|" * len(variants),
+    ]
+    for f in families:
+        cells = []
+        for v in variants:
+            r = cell.get((v, f))
+            cells.append("" if r is None else f"{r['success_pct']:.0f} % ({r['contacts']})")
+        lines.append(f"| {f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def machine() -> dict:
+    """Where the suite ran: CPU model, cores, OS, Python, git commit."""
+    cpu = platform.processor() or ""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    commit = None
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        here = Path(__file__).resolve().parent
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True
+        ).stdout.strip()
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "os": f"{platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+        "commit": commit or None,
+    }
+
+
+def markdown_report(rows: Sequence[dict], meta: dict) -> str:
+    """The whole markdown file: how it was made, the overview and the full table."""
+    m = meta.get("machine", {})
+    lines = [
+        "# zencbf suite",
+        "",
+        f"`{meta.get('command', 'zencbf suite')}` at {meta.get('started', '?')}, "
+        f"commit {m.get('commit') or '?'}; {m.get('cpu') or 'unknown CPU'}, "
+        f"{m.get('cores', '?')} cores, {m.get('os', '')}, Python {m.get('python', '')}; "
+        f"{meta.get('runs_done', 0)}/{meta.get('runs_total', 0)} runs in "
+        f"{meta.get('wall_s', 0.0):.0f} s wall" + (" (partial)" if meta.get("partial") else ""),
+        "",
+        "Success % (contacts):",
+        "",
+        overview_table(rows),
+        "",
+        markdown_table(rows),
+        "",
+        "success: every robot at its goal and no contact; min clearance over all runs; "
+        "mean t_goal over robots that reached their goal; slowdown: sum |u| / sum |u_nom| "
+        f"before the goal, mean over robots; deadlocks / livelocks: robots (speed < "
+        f"{STILL_SPEED * 100:g} cm/s for the last {DEADLOCK_AFTER:g} s / still circulating "
+        "at the end), see docs/suite.md.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_outputs(
+    results: Sequence[dict], meta: dict, *, json_path: Path | None, md_path: Path | None
+) -> list[dict]:
+    """Aggregate ``results`` and write the JSON and markdown files given; return the rows."""
+    rows = aggregate(results)
+    if json_path is not None:
+        doc = {"meta": meta, "rows": rows, "runs": list(results)}
+        tmp = json_path.with_name(json_path.name + ".tmp")
+        tmp.write_text(json.dumps(doc, indent=1))
+        tmp.replace(json_path)
+    if md_path is not None:
+        md_path.write_text(markdown_report(rows, meta))
+    return rows
+
+
+class ProgressBar:
+    """``[=====>     ] 5/24 runs  1m20s  ETA 3m05s  ce-cbf swap-8 s2`` on a stream.
+
+    The ETA weighs the runs left by their expected cost (robots x simulated
+    seconds, plus start-up), scaled by how the runs done so far compared with
+    their expected cost. On a terminal the line redraws every second; otherwise
+    one line per finished run.
+    """
+
+    def __init__(self, costs: Sequence[float], stream: TextIO = sys.stderr) -> None:
+        self.costs = list(costs)
+        self.stream = stream
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.done = 0
+        self.done_cost = 0.0
+        self.t0 = time.monotonic()
+        self.current = ""
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def eta(self) -> float | None:
+        """Seconds left, or None before the first run finished."""
+        if self.done_cost <= 0:
+            return None
+        elapsed = time.monotonic() - self.t0
+        left = sum(self.costs[self.done :]) if self.done < len(self.costs) else 0.0
+        return elapsed / self.done_cost * left
+
+    def line(self, width: int = 24) -> str:
+        total = len(self.costs)
+        filled = int(width * self.done / total) if total else width
+        bar = "=" * filled + (">" if filled < width else "") + " " * (width - filled - 1)
+        eta = self.eta()
+        text = f"[{bar[:width]}] {self.done}/{total} runs  {_clock(time.monotonic() - self.t0)}"
+        text += f"  ETA {_clock(eta)}" if eta is not None else "  ETA ?"
+        return text + (f"  {self.current}" if self.current else "")
+
+    def start(self) -> None:
+        if self.tty:
+            self._thread = threading.Thread(target=self._tick, daemon=True)
+            self._thread.start()
+
+    def _tick(self) -> None:
+        while not self._stop.wait(1.0):
+            self._draw()
+
+    def _draw(self) -> None:
+        with self._lock:
+            if self.tty:
+                print("\r\033[K" + self.line(), end="", file=self.stream, flush=True)
+
+    def began(self, label: str) -> None:
+        self.current = label
+        self._draw()
+
+    def finished(self, index: int, note: str) -> None:
+        with self._lock:
+            self.done += 1
+            self.done_cost += self.costs[index]
+            if self.tty:
+                print("\r\033[K" + note, file=self.stream, flush=True)
+            else:
+                print(f"{note}   {self.line()}", file=self.stream, flush=True)
+        self._draw()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        if self.tty:
+            print("\r\033[K" + self.line(), file=self.stream, flush=True)
+
+
+def _clock(seconds: float | None) -> str:
+    if seconds is None:
+        return "?"
+    s = int(round(seconds))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+# ---------------------------------------------------------------------------
+# Running
+# ---------------------------------------------------------------------------
+
+
+def expected_cost(n_robots: int, duration: float) -> float:
+    """Rough wall seconds of a run: 2 s start-up + 0.05 s per robot and simulated second."""
+    return 2.0 + 0.05 * n_robots * duration
+
+
+def execute(spec: RunSpec, *, observe: bool = True) -> dict:
+    """Run ``spec`` through the real stack; return its result record (JSON-ready).
+
+    With ``observe`` the suite starts the run's router itself and watches every
+    robot's poses and filter records (:class:`Observer`) for the metrics the
+    world's summary lacks.
+    """
+    from tools.run import RunConfig, free_port, run_scenario, zencbf_command
+
+    scenario = family(spec.family).generate(spec.seed).with_overrides(variant=spec.variant)
+    t0 = time.monotonic()
+    prefix = "suite"
+    router = observer = None
+    endpoint = None
+    try:
+        if observe:
+            endpoint = f"tcp/127.0.0.1:{free_port()}"
+            router = subprocess.Popen(
+                zencbf_command("router", "--listen", endpoint),
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+            observer = Observer(endpoint, prefix)
+            observer.open()
+        code, summary = run_scenario(
+            RunConfig(
+                scenario=scenario, progress=False, record=None, endpoint=endpoint, prefix=prefix
+            )
+        )
+    finally:
+        if observer is not None:
+            observer.close()
+        if router is not None:
+            router.terminate()
+            try:
+                router.wait(timeout=3.0)
+            except subprocess.TimeoutExpired:
+                router.kill()
+                router.wait()
+    series = observer.robots if observer is not None else {}
+    robots = summary.get("robots", []) if summary else []
+    outcomes = [robot_outcome(r, series.get(r["name"])) for r in robots]
+    return {
+        **asdict(spec),
+        "scenario": scenario.name,
+        "robots_n": len(scenario.robots),
+        "duration": scenario.duration,
+        "exit_code": code,
+        "wall_s": time.monotonic() - t0,
+        "metrics": run_metrics(summary, outcomes),
+        "robots": outcomes,
+        "summary": summary,
+    }
+
+
+def _note(spec: RunSpec, result: dict) -> str:
+    m = result["metrics"]
+    if not m["ran"]:
+        return f"{spec.label}: ERROR (exit {result['exit_code']})"
+    state = "ok" if m["success"] else "FAILED"
+    extra = []
+    if not m["success"]:
+        reached = len(m["t_goal"])
+        extra.append(f"{reached}/{result['robots_n']} at goal")
+        if m["contacts"]:
+            extra.append(f"{m['contacts']} contacts")
+        if m["deadlocks"]:
+            extra.append(f"{m['deadlocks']} deadlocked")
+        if m["livelocks"]:
+            extra.append(f"{m['livelocks']} livelocked")
+    detail = f" ({', '.join(extra)})" if extra else ""
+    return f"{spec.label}: {state}{detail}, sim {m['sim_s']:.1f} s in {result['wall_s']:.1f} s"
+
+
+def run_suite(
+    specs: Sequence[RunSpec],
+    *,
+    jobs: int = 1,
+    observe: bool = True,
+    on_result: Callable[[int, dict], None] | None = None,
+    progress: ProgressBar | None = None,
+) -> tuple[list[dict], bool]:
+    """Run ``specs`` (``jobs`` at a time); return (results in plan order, interrupted)."""
+    results: dict[int, dict] = {}
+    interrupted = False
+
+    def done(i: int, result: dict) -> None:
+        results[i] = result
+        if progress is not None:
+            progress.finished(i, _note(specs[i], result))
+        if on_result is not None:
+            on_result(i, result)
+
+    if jobs <= 1:
+        try:
+            for i, spec in enumerate(specs):
+                if progress is not None:
+                    progress.began(spec.label)
+                result = execute(spec, observe=observe)
+                if result["exit_code"] == 130:
+                    interrupted = True
+                    break
+                done(i, result)
+        except KeyboardInterrupt:
+            interrupted = True
+    else:
+        import concurrent.futures as cf
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(execute, s, observe=observe): i for i, s in enumerate(specs)}
+            try:
+                for fut in cf.as_completed(futures):
+                    result = fut.result()
+                    if result["exit_code"] == 130:
+                        interrupted = True
+                        break
+                    done(futures[fut], result)
+            except KeyboardInterrupt:
+                interrupted = True
+            if interrupted:
+                pool.shutdown(wait=True, cancel_futures=True)
+    return [results[i] for i in sorted(results)], interrupted
+
+
+# ---------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------
+
+
+def _csv(text: str) -> list[str]:
+    return [p.strip() for p in text.split(",") if p.strip()]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--variants",
+        default=",".join(DEFAULT_VARIANTS),
+        help=f"filter variants, comma-separated (default {','.join(DEFAULT_VARIANTS)})",
+    )
+    parser.add_argument(
+        "--families",
+        default="all",
+        help="families, comma-separated; NAME:K runs seeds 0..K-1; 'swap' = every swap, "
+        f"'all' (default) = {', '.join(FAMILIES)}",
+    )
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per family (default 3)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"the CI slice: --families {QUICK_PLAN} --variants ce-cbf (unless given)",
+    )
+    parser.add_argument("--json", metavar="FILE", help="write every run and the table as JSON")
+    parser.add_argument("--md", metavar="FILE", help="write the markdown report")
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="runs at once (default 1; each run is many processes)"
+    )
+    parser.add_argument(
+        "--require",
+        metavar="V,...",
+        help="exit 1 only when a run of these variants fails (default: every variant run)",
+    )
+    parser.add_argument(
+        "--no-observe",
+        action="store_true",
+        help="do not watch poses and filter records (slowdown and deadlock then come "
+        "from the world's summary only, if it has them)",
+    )
+    parser.add_argument("--list", action="store_true", help="print the plan and exit")
+
+
+def main(args: argparse.Namespace) -> int:
+    from agents.params import VARIANTS
+
+    variants_given = args.variants != ",".join(DEFAULT_VARIANTS)
+    variants = _csv(args.variants) if (variants_given or not args.quick) else ["ce-cbf"]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or not variants:
+        print(f"error: unknown variant(s) {unknown}; known: {', '.join(VARIANTS)}", file=sys.stderr)
+        return 2
+    if args.seeds < 1 or args.jobs < 1:
+        print("error: --seeds and --jobs must be >= 1", file=sys.stderr)
+        return 2
+    plan_text = QUICK_PLAN if args.quick and args.families == "all" else args.families
+    try:
+        families = parse_families(plan_text, default_seeds=args.seeds)
+        specs = plan_runs(variants, families)
+        scenarios = {(s.family, s.seed): family(s.family).generate(s.seed) for s in specs}
+    except FamilyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    required = set(_csv(args.require)) if args.require else set(variants)
+    if args.list:
+        for s in specs:
+            sc = scenarios[(s.family, s.seed)]
+            print(f"{s.label}: {sc.name}, {len(sc.robots)} robots, {sc.duration:g} s")
+        return 0
+    costs = [
+        expected_cost(len(sc.robots), sc.duration)
+        for sc in (scenarios[(s.family, s.seed)] for s in specs)
+    ]
+    json_path = Path(args.json) if args.json else None
+    md_path = Path(args.md) if args.md else None
+    meta: dict[str, Any] = {
+        "command": "zencbf suite " + " ".join(_argv_of(args)),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "machine": machine(),
+        "variants": variants,
+        "families": dict(families),
+        "runs_total": len(specs),
+        "runs_done": 0,
+        "partial": True,
+        "wall_s": 0.0,
+    }
+    t0 = time.monotonic()
+    collected: list[dict] = []
+
+    def on_result(_i: int, result: dict) -> None:
+        collected.append(result)
+        meta.update(runs_done=len(collected), wall_s=time.monotonic() - t0)
+        write_outputs(collected, meta, json_path=json_path, md_path=md_path)
+
+    bar = ProgressBar(costs)
+    bar.start()
+    try:
+        results, interrupted = run_suite(
+            specs, jobs=args.jobs, observe=not args.no_observe, on_result=on_result, progress=bar
+        )
+    finally:
+        bar.stop()
+    meta.update(partial=interrupted, runs_done=len(results), wall_s=time.monotonic() - t0)
+    rows = write_outputs(results, meta, json_path=json_path, md_path=md_path)
+    print(markdown_table(rows))
+    if interrupted:
+        print(f"interrupted after {len(results)}/{len(specs)} runs", file=sys.stderr)
+        return 130
+    failed = [r for r in results if r["variant"] in required and not r["metrics"]["success"]]
+    for r in failed:
+        print(f"failed: {r['variant']} {r['family']} seed {r['seed']}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _argv_of(args: argparse.Namespace) -> Iterable[str]:
+    """The options as given (for the report's header)."""
+    return sys.argv[2:] if len(sys.argv) > 1 and sys.argv[1] == "suite" else sys.argv[1:]
+
+
+if __name__ == "__main__":
+    _parser = argparse.ArgumentParser(prog="zencbf suite", description=__doc__)
+    add_arguments(_parser)
+    sys.exit(main(_parser.parse_args()))
