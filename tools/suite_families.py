@@ -114,7 +114,7 @@ def build_scenario(
 ) -> Scenario:
     """A scenario from parts, written to TOML and parsed back (so it is validated).
 
-    Coordinates are rounded to 1e-9 m (rad) so the TOML is short and stable.
+    Coordinates are rounded to 1e-12 m (headings are not), so e.g. cos(pi/2) reads 0.0.
 
     Raises:
         ScenarioError: the parts do not make a valid scenario.
@@ -128,7 +128,10 @@ def build_scenario(
         filter=dict(filter),
         obstacles=tuple(_rounded_obstacle(o) for o in obstacles),
         robots=tuple(
-            dataclasses.replace(r, start=_round(r.start), goal=_round(r.goal)) for r in robots
+            dataclasses.replace(
+                r, start=(*_round(r.start[:2]), float(r.start[2])), goal=_round(r.goal)
+            )
+            for r in robots
         ),
         expect=expect or Expect(),
     )
@@ -136,14 +139,14 @@ def build_scenario(
 
 
 def _round(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(round(float(v), 9) + 0.0 for v in values)
+    return tuple(round(float(v), 12) + 0.0 for v in values)
 
 
 def _rounded_obstacle(o: Obstacle) -> Obstacle:
     if isinstance(o, Polygon):
         return Polygon(vertices=tuple(_round(v) for v in o.vertices))  # type: ignore[misc]
     if isinstance(o, Circle):
-        return Circle(center=_round(o.center), radius=round(o.radius, 9))  # type: ignore[arg-type]
+        return Circle(center=_round(o.center), radius=round(o.radius, 12))  # type: ignore[arg-type]
     return Segment(a=_round(o.a), b=_round(o.b))  # type: ignore[arg-type]
 
 
