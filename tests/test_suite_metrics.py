@@ -1,0 +1,218 @@
+"""The suite's metrics, computed from fake summaries and series."""
+
+from __future__ import annotations
+
+import pytest
+
+from tools.suite import (
+    DEADLOCK_AFTER,
+    RobotSeries,
+    aggregate,
+    robot_outcome,
+    run_metrics,
+    slowdown,
+    still_spans,
+)
+
+DT = 0.02
+
+
+def _ticks(n: int) -> list[float]:
+    return [round(k * DT, 9) for k in range(n)]
+
+
+def _series(xs: list[float], *, circulating: bool = False) -> RobotSeries:
+    t = _ticks(len(xs))
+    return RobotSeries(
+        filter_t=t,
+        u=[0.1] * len(xs),
+        u_nom=[0.2] * len(xs),
+        circulating=[circulating] * len(xs),
+        pose_t=t,
+        x=xs,
+        y=[0.0] * len(xs),
+    )
+
+
+def _robot(name="tb0", *, reached=False, t_reach=None, clearance=0.2, contacts=0, **extra):
+    return {
+        "name": name,
+        "reached": reached,
+        "t_reach": t_reach,
+        "min_clearance": clearance,
+        "contacts": contacts,
+        **extra,
+    }
+
+
+def _moving_then_still(moving_s: float, still_s: float, speed: float = 0.1) -> list[float]:
+    n_move, n_still = round(moving_s / DT), round(still_s / DT)
+    xs = [k * speed * DT for k in range(n_move + 1)]
+    return xs + [xs[-1]] * n_still
+
+
+def test_slowdown_is_the_ratio_of_summed_speeds_before_the_goal():
+    t = [0.0, 1.0, 2.0, 3.0]
+    assert slowdown(t, [0.1, 0.2, 0.0, 5.0], [0.2, 0.2, 0.2, 0.0], t_reach=2.5) == 0.5
+    assert slowdown(t, [0.1, 0.2, 0.0, 5.0], [0.2, 0.2, 0.2, 0.0], t_reach=None) == pytest.approx(
+        5.3 / 0.6
+    )
+
+
+def test_slowdown_is_none_without_a_nominal_input():
+    assert slowdown([0.0, 1.0], [0.0, 0.0], [0.0, 0.0], t_reach=None) is None
+    assert slowdown([], [], [], t_reach=None) is None
+
+
+def test_still_time_at_the_end_counts_from_the_last_move():
+    at_end, longest = still_spans(_ticks(801), _moving_then_still(10.0, 6.0), [0.0] * 801)
+    assert at_end == pytest.approx(6.0)
+    assert longest == pytest.approx(6.0)
+
+
+def test_a_robot_moving_at_the_end_is_not_still():
+    xs = _moving_then_still(1.0, 3.0) + [1.0]
+    at_end, longest = still_spans(_ticks(len(xs)), xs, [0.0] * len(xs))
+    assert at_end == 0.0 and longest == pytest.approx(3.0)
+
+
+def test_creeping_below_1_cm_per_s_is_standing_still():
+    xs = [k * 0.009 * DT for k in range(500)]
+    assert still_spans(_ticks(500), xs, [0.0] * 500)[0] == pytest.approx(499 * DT)
+
+
+def test_a_robot_still_for_5_s_away_from_its_goal_is_deadlocked():
+    series = _series(_moving_then_still(2.0, DEADLOCK_AFTER + 0.1))
+    out = robot_outcome(_robot(), series)
+    assert (out["deadlock"], out["livelock"], out["late"]) == (True, False, False)
+
+
+def test_a_robot_still_for_less_than_5_s_is_not_deadlocked():
+    out = robot_outcome(_robot(), _series(_moving_then_still(2.0, DEADLOCK_AFTER - 0.5)))
+    assert out["deadlock"] is False and out["late"] is True
+
+
+def test_a_robot_still_circulating_at_the_end_is_livelocked():
+    out = robot_outcome(_robot(), _series(_moving_then_still(10.0, 0.0), circulating=True))
+    assert (out["deadlock"], out["livelock"]) == (False, True)
+
+
+def test_a_robot_at_its_goal_is_neither_deadlocked_nor_livelocked():
+    series = _series(_moving_then_still(2.0, 10.0), circulating=True)
+    out = robot_outcome(_robot(reached=True, t_reach=2.0), series)
+    assert (out["deadlock"], out["livelock"], out["late"], out["still_s"]) == (
+        False,
+        False,
+        False,
+        0.0,
+    )
+    assert out["slowdown"] == pytest.approx(0.5)
+
+
+def test_fields_the_world_reports_win_over_the_observed_series():
+    robot = _robot(slowdown=0.9, still_s=0.0, circulating_at_end=False, deadlock=False)
+    out = robot_outcome(robot, _series(_moving_then_still(1.0, 9.0), circulating=True))
+    assert (out["slowdown"], out["still_s"], out["deadlock"], out["livelock"]) == (
+        0.9,
+        0.0,
+        False,
+        False,
+    )
+
+
+def test_without_series_or_world_fields_the_failure_kind_is_unknown():
+    out = robot_outcome(_robot(), None)
+    assert out["deadlock"] is None and out["livelock"] is None and out["slowdown"] is None
+    assert (
+        run_metrics({"success": False, "contacts": 0, "robots": [_robot()]}, [out])["unknown"] == 1
+    )
+
+
+def _summary(*robots, contacts=0, success=None):
+    ok = all(r["reached"] for r in robots) and contacts == 0
+    return {
+        "success": ok if success is None else success,
+        "contacts": contacts,
+        "sim_s": 12.0,
+        "robots": list(robots),
+    }
+
+
+def test_run_metrics_from_a_summary():
+    robots = [_robot("tb0", reached=True, t_reach=8.0, clearance=0.12), _robot("tb1")]
+    outcomes = [
+        {"reached": True, "slowdown": 0.8, "deadlock": False, "livelock": False},
+        {"reached": False, "slowdown": 0.4, "deadlock": True, "livelock": False},
+    ]
+    m = run_metrics(_summary(*robots, contacts=2), outcomes)
+    assert m == {
+        "ran": True,
+        "success": False,
+        "contacts": 2,
+        "min_clearance": 0.12,
+        "t_goal": [8.0],
+        "slowdown": [0.8, 0.4],
+        "deadlocks": 1,
+        "livelocks": 0,
+        "unknown": 0,
+        "sim_s": 12.0,
+    }
+
+
+def test_a_run_without_summary_counts_as_failed():
+    assert run_metrics(None, []) == {"ran": False, "success": False}
+
+
+def _result(variant, family, metrics, wall=10.0):
+    return {"variant": variant, "family": family, "metrics": metrics, "wall_s": wall}
+
+
+def _metrics(success, *, contacts=0, clearance=0.1, t_goal=(), slow=(), dead=0, live=0):
+    return {
+        "ran": True,
+        "success": success,
+        "contacts": contacts,
+        "min_clearance": clearance,
+        "t_goal": list(t_goal),
+        "slowdown": list(slow),
+        "deadlocks": dead,
+        "livelocks": live,
+        "unknown": 0,
+        "sim_s": 1.0,
+    }
+
+
+def test_aggregate_per_variant_and_family():
+    results = [
+        _result("ce-cbf", "swap-8", _metrics(True, clearance=0.2, t_goal=[8, 10], slow=[0.5])),
+        _result(
+            "ce-cbf",
+            "swap-8",
+            _metrics(False, contacts=3, clearance=-0.01, t_goal=[12], slow=[0.7], live=1),
+        ),  # noqa: E501
+        _result("ce-cbf", "swap-8", {"ran": False, "success": False}),
+        _result("cbf-qp", "swap-8", _metrics(False, t_goal=[], dead=2)),
+    ]
+    ce, qp = aggregate(results)
+    assert ce == {
+        "variant": "ce-cbf",
+        "family": "swap-8",
+        "runs": 3,
+        "errors": 1,
+        "successes": 1,
+        "success_pct": pytest.approx(100 / 3),
+        "contacts": 3,
+        "min_clearance": -0.01,
+        "mean_t_goal": 10.0,
+        "slowdown": pytest.approx(0.6),
+        "deadlocks": 0,
+        "livelocks": 1,
+        "unknown": 0,
+        "wall_s": 30.0,
+    }
+    assert (qp["success_pct"], qp["mean_t_goal"], qp["slowdown"], qp["deadlocks"]) == (
+        0.0,
+        None,
+        None,
+        2,
+    )

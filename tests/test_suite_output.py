@@ -1,0 +1,153 @@
+"""Shape of the suite's markdown, JSON and progress output."""
+
+from __future__ import annotations
+
+import io
+import json
+
+from tools.suite import (
+    ProgressBar,
+    aggregate,
+    markdown_report,
+    markdown_table,
+    overview_table,
+    plan_runs,
+    write_outputs,
+)
+
+
+def _result(variant: str, family: str, seed: int, success: bool) -> dict:
+    return {
+        "variant": variant,
+        "family": family,
+        "seed": seed,
+        "wall_s": 4.0,
+        "metrics": {
+            "ran": True,
+            "success": success,
+            "contacts": 0 if success else 1,
+            "min_clearance": 0.15,
+            "t_goal": [9.0] if success else [],
+            "slowdown": [0.7],
+            "deadlocks": 0 if success else 1,
+            "livelocks": 0,
+            "unknown": 0,
+            "sim_s": 9.0,
+        },
+        "robots": [],
+        "summary": {"scenario": f"{family}_s{seed}", "success": success, "robots": []},
+    }
+
+
+RESULTS = [
+    _result("ce-cbf", "swap-2", 0, True),
+    _result("ce-cbf", "doorway", 0, True),
+    _result("cbf-qp", "swap-2", 0, False),
+    _result("cbf-qp", "doorway", 0, False),
+]
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
+    lines = markdown_table(aggregate(RESULTS)).splitlines()
+    assert len(lines) == 2 + 4
+    assert _cells(lines[0]) == [
+        "variant",
+        "family",
+        "runs",
+        "success",
+        "contacts",
+        "min clearance (m)",
+        "mean t_goal (s)",
+        "slowdown",
+        "deadlocks",
+        "livelocks",
+        "wall (s)",
+    ]
+    assert _cells(lines[2]) == [
+        "ce-cbf",
+        "swap-2",
+        "1",
+        "100 %",
+        "0",
+        "0.150",
+        "9.0",
+        "0.70",
+        "0",
+        "0",
+        "4",
+    ]  # noqa: E501
+    assert _cells(lines[4])[:5] == ["cbf-qp", "swap-2", "1", "0 %", "1"]
+    assert _cells(lines[4])[6] == "-"
+
+
+def test_overview_has_families_as_lines_and_variants_as_columns():
+    lines = overview_table(aggregate(RESULTS)).splitlines()
+    assert _cells(lines[0]) == ["family", "ce-cbf", "cbf-qp"]
+    assert _cells(lines[2]) == ["swap-2", "100 % (0)", "0 % (1)"]
+    assert _cells(lines[3]) == ["doorway", "100 % (0)", "0 % (1)"]
+
+
+def test_report_names_the_machine_and_the_command():
+    meta = {
+        "command": "zencbf suite --quick",
+        "machine": {"cpu": "Some CPU", "cores": 2, "commit": "abc1234"},
+        "runs_done": 4,
+        "runs_total": 4,
+        "wall_s": 16.0,
+    }
+    text = markdown_report(aggregate(RESULTS), meta)
+    assert "`zencbf suite --quick`" in text and "Some CPU, 2 cores" in text
+    assert "commit abc1234" in text and "4/4 runs" in text and "(partial)" not in text
+
+
+def test_json_holds_meta_rows_and_every_runs_summary(tmp_path):
+    path, md = tmp_path / "suite.json", tmp_path / "suite.md"
+    write_outputs(RESULTS, {"partial": False}, json_path=path, md_path=md)
+    doc = json.loads(path.read_text())
+    assert set(doc) == {"meta", "rows", "runs"}
+    assert len(doc["rows"]) == 4 and len(doc["runs"]) == 4
+    assert [r["summary"]["scenario"] for r in doc["runs"]] == [
+        "swap-2_s0",
+        "doorway_s0",
+        "swap-2_s0",
+        "doorway_s0",
+    ]
+    assert md.read_text().startswith("# zencbf suite")
+
+
+def test_plan_is_variant_major_then_family_then_seed():
+    specs = plan_runs(["a", "b"], [("swap-2", 2), ("doorway", 1)])
+    assert [(s.variant, s.family, s.seed) for s in specs] == [
+        ("a", "swap-2", 0),
+        ("a", "swap-2", 1),
+        ("a", "doorway", 0),
+        ("b", "swap-2", 0),
+        ("b", "swap-2", 1),
+        ("b", "doorway", 0),
+    ]
+
+
+def test_progress_off_a_terminal_prints_one_line_per_finished_run_with_an_eta():
+    out = io.StringIO()
+    bar = ProgressBar([1.0, 1.0, 2.0], stream=out)
+    bar.start()
+    bar.began("run a")
+    bar.finished(0, "run a: ok")
+    bar.finished(1, "run b: ok")
+    bar.stop()
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("run a: ok") and "1/3 runs" in lines[0] and "ETA" in lines[0]
+    assert "2/3 runs" in lines[1]
+
+
+def test_eta_weighs_the_runs_left_by_their_cost():
+    bar = ProgressBar([1.0, 1.0, 2.0], stream=io.StringIO())
+    assert bar.eta() is None
+    bar.t0 -= 10.0  # the first run (cost 1) took 10 s
+    bar.finished(0, "")
+    assert 29.0 < bar.eta() < 31.5  # 3 cost units left at 10 s each
