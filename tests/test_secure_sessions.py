@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import json
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 import zenoh
@@ -48,10 +49,13 @@ class Collector:
             return self._cv.wait_for(lambda: entry in self.keys, timeout=timeout)
 
 
-@pytest.fixture
-def sec(tmp_path: Path) -> Iterator[SecureRun]:
+@pytest.fixture(scope="module")
+def sec(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SecureRun]:
+    """One router for the module; each test opens (and closes) its own client sessions."""
     sec = SecureRun.create(
-        ["tb0", "tb1", "tb2", "tb3"], tmp_path / "sec", listen=f"tcp/127.0.0.1:{free_port()}"
+        ["tb0", "tb1", "tb2", "tb3"],
+        tmp_path_factory.mktemp("secure") / "sec",
+        listen=f"tcp/127.0.0.1:{free_port()}",
     )
     with zenoh.open(zenoh.Config.from_file(str(sec.router_config_path))):
         yield sec
@@ -177,3 +181,29 @@ def test_no_credentials_cannot_open_a_session(sec: SecureRun) -> None:
 def test_one_roles_password_does_not_open_another_role(sec: SecureRun) -> None:
     with pytest.raises(zenoh.ZError):
         open_as(sec, "world", password=sec.passwords["agent:tb0"], timeout_ms=1000)
+
+
+def test_a_killed_agents_token_ends_for_the_world(sec: SecureRun) -> None:
+    """The router's own undeclaration of a dead session's token passes the ACL too."""
+    code = (
+        "import sys, time, zenoh\n"
+        "s = zenoh.open(zenoh.Config.from_file(sys.argv[1]))\n"
+        "s.liveliness().declare_token(sys.argv[2])\n"
+        "print('up', flush=True)\n"
+        "time.sleep(120)\n"
+    )
+    token_key = f"{P}/tb0/agent"
+    config = str(sec.client_config_path("agent:tb0"))
+    with open_as(sec, "world") as world:
+        seen = Collector()
+        world.liveliness().declare_subscriber(f"{P}/*/agent", seen, history=True)
+        agent = subprocess.Popen(
+            [sys.executable, "-c", code, config, token_key], stdout=subprocess.PIPE, text=True
+        )
+        try:
+            assert agent.stdout is not None and agent.stdout.readline() == "up\n"
+            assert seen.wait_for(f"{token_key}:PUT"), "the agent's token was never seen"
+        finally:
+            agent.kill()
+            agent.wait()
+        assert seen.wait_for(f"{token_key}:DELETE"), "the dead agent's token never ended"
