@@ -5,8 +5,9 @@
                u_cir . u >= k_sts                   (circulation row; optional)
                |u_x|, |u_y| <= bound                (input bounds)
 
-The OSQP workspace is created once with a fixed sparsity pattern; each solve only
-updates the matrix values and vectors (``update_data_mat`` / ``update_data_vec``).
+The OSQP workspace is created once with a fixed sparsity pattern and constant
+vectors; each solve updates only the matrix values, in one ``update_data_mat`` call
+(see "Formulation" below).
 OSQP runs with settings for this tiny, well-scaled problem: no Ruiz scaling, a fixed
 rho, warm start, a termination check every iteration at a loose tolerance, and
 solution polishing. ADMM only has to find the active set; polishing then solves the
@@ -22,10 +23,17 @@ Whatever OSQP does not deliver, certified, within its iteration budget is solved
 :func:`solve_exact`, an exact active-set enumeration for two variables (the
 published code used DAQP, also an active-set solver).
 
-A decoupled auxiliary variable ``s`` with ``min s^2`` s.t. ``s >= 1`` is part of the
-problem. It does not change ``u``; it keeps one constraint always active, because
-OSQP's C library prints "Polishing not needed" to stdout (whatever ``verbose`` says)
-whenever no constraint is active, which would corrupt the output of the tools.
+Formulation given to OSQP: variables ``(u_x, u_y, s)`` with ``s`` fixed to 1 by an
+equality row, so that every number of the problem sits in a matrix:
+
+    minimise   |u - s u_nom|^2 + s^2                 (P depends on u_nom; q = 0)
+    subject to grad_h . u - (c - h) s >= 0,   u_cir . u - k_sts s >= 0,
+               -bound <= u_x, u_y <= bound,   s = 1
+
+which is the QP above at ``s = 1`` (plus the constant 1). Without a circulation row
+its row is ``s >= 0``, never active. The equality row also keeps one constraint
+always active: OSQP's C library prints "Polishing not needed" to stdout (whatever
+``verbose`` says) when no constraint is active, which would corrupt the tools' output.
 
 Feasibility: a problem whose CBF or circulation row cannot be met with a slack of at
 least :data:`FEASIBILITY_TOL` (m/s) inside the input box is treated as infeasible,
@@ -218,30 +226,37 @@ class CbfQp:
         settings.adaptive_rho = 0  # a fixed rho: no refactorisation, fewer iterations here
         settings.max_iter = max_iter
         self._settings = settings
-        self._q = np.zeros(3)
-        self._l_initial = np.array([-_INF, -_INF, -b, -b, 1.0])
-        self._l = self._l_initial.copy()
-        self._u = np.array([_INF, _INF, b, b, _INF])
-        self._ax = np.ones(7)
-        self._zero_y = np.array([0.0, 0.0, 0.0, 0.0, -2.0])  # the s row is always active
+        # rows: 0 CBF, 1 circulation, 2 u_x, 3 u_y, 4 s (see the module docstring)
+        self._lower = np.array([0.0, 0.0, -b, -b, 1.0])
+        self._upper = np.array([_INF, _INF, b, b, 1.0])
+        # upper triangle of P by columns: (0,0) (1,1) (0,2) (1,2) (2,2)
+        self._px = np.array([2.0, 2.0, 0.0, 0.0, 2.0])
+        # A by columns: u_x in rows 0 1 2, u_y in rows 0 1 3, s in rows 0 1 4
+        self._ax = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0])
         self.reset()
 
     def reset(self) -> None:
         """Back to the state after construction: a fresh OSQP workspace (no warm start,
         initial rho), so the same problems give bit-identical answers again."""
-        # variables (ux, uy, s); rows: 0 CBF, 1 circulation, 2 ux, 3 uy, 4 s
-        p = _csc((3, 3), [2.0, 2.0, 2.0], [0, 1, 2], [0, 1, 2, 3])
-        a = _csc((5, 3), [1.0] * 7, [0, 1, 2, 0, 1, 3, 4], [0, 3, 6, 7])
+        p = _csc((3, 3), [2.0, 2.0, 0.0, 0.0, 2.0], [0, 1, 0, 1, 2], [0, 1, 2, 5])
+        a = _csc(
+            (5, 3), [0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0],
+            [0, 1, 2, 0, 1, 3, 0, 1, 4], [0, 3, 6, 9],
+        )  # fmt: skip
         self._solver = _osqp.OSQPSolver(
-            p, np.zeros(3), a, self._l_initial, self._u, 5, 3, self._settings
+            p, np.zeros(3), a, self._lower, self._upper, 5, 3, self._settings
         )
         # live views of the workspace's info and solution (each property access makes
         # a new wrapper; these see every later solve)
         self._info = self._solver.info
         self._solution = self._solver.solution
 
-    def _warm(self, ux: float, uy: float) -> None:
-        self._solver.warm_start(np.array([ux, uy, 1.0]), self._zero_y)
+    def _warm(self, unom: tuple[float, float], ux: float, uy: float) -> None:
+        """Warm start at u (m/s), s = 1, with the multiplier of the s row that makes
+        the s component of the stationarity condition hold (the others zero)."""
+        unx, uny = unom
+        y_s = 2.0 * (unx * ux + uny * uy - unx * unx - uny * uny - 1.0)
+        self._solver.warm_start(np.array([ux, uy, 1.0]), np.array([0.0, 0.0, 0.0, 0.0, y_s]))
 
     def solve(
         self,
@@ -289,31 +304,30 @@ class CbfQp:
         ux = min(max(x[0], -b), b)
         uy = min(max(x[1], -b), b)
         if osqp_status:
-            self._warm(ux, uy)
+            self._warm(unom, ux, uy)
         return QpResult(True, ux, uy, "solved", "exact", iterations, osqp_status)
 
     def _solve_osqp(self, unom, grad, cbf_rhs, cir, k_sts) -> QpResult:
         gx, gy = grad
+        unx, uny = unom
+        px = self._px
+        px[2] = -2.0 * unx
+        px[3] = -2.0 * uny
+        px[4] = 2.0 * (unx * unx + uny * uny) + 2.0
         ax = self._ax
-        lo = self._l
         ax[0] = gx
         ax[3] = gy
-        lo[0] = cbf_rhs
+        ax[6] = -cbf_rhs
         if cir is None:
             cx = cy = 0.0
-            lo[1] = -_INF
+            ax[7] = 1.0  # s >= 0: never active
         else:
             cx, cy = cir
-            lo[1] = k_sts
+            ax[7] = -k_sts
         ax[1] = cx
         ax[4] = cy
-        unx, uny = unom
-        q = self._q
-        q[0] = -2.0 * unx
-        q[1] = -2.0 * uny
         solver = self._solver
-        solver.update_data_mat(None, None, ax, None)
-        solver.update_data_vec(q, lo, None)
+        solver.update_data_mat(px, None, ax, None)
         solver.solve()
         info = self._info
         if info.status_val != _SOLVED or info.status_polish != 1:
@@ -324,8 +338,9 @@ class CbfQp:
         sol = self._solution
         ux, uy, _ = sol.x.tolist()
         y0, y1, y2, y3, _ = sol.y.tolist()
-        # KKT certificate of (ux, uy) for the rows a.u >= l (multiplier y <= 0) and the
-        # box (y > 0 at the upper bound, y < 0 at the lower); OSQP: P x + q + A^T y = 0.
+        # KKT certificate of (ux, uy) for the QP in u: rows a.u >= l (multiplier y <= 0),
+        # box (y > 0 at the upper bound, y < 0 at the lower), and the u part of OSQP's
+        # P x + A^T y = 0 at s = 1: 2 (u - u_nom) + sum of y_i a_i = 0.
         b = self.bound
         tol = KKT_TOL
         s0 = gx * ux + gy * uy - cbf_rhs
