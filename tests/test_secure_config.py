@@ -136,6 +136,11 @@ def test_every_generated_file_is_a_valid_zenoh_config(sec: SecureRun) -> None:
         zenoh.Config.from_file(str(path))
 
 
+def test_zenoh_args_name_the_roles_file(sec: SecureRun) -> None:
+    assert sec.zenoh_args("router") == ["--zenoh-config", str(sec.router_config_path)]
+    assert sec.zenoh_args("agent:tb3") == ["--zenoh-config", str(sec.workdir / "agent-tb3.json5")]
+
+
 def test_an_unknown_role_is_refused_with_the_known_ones(sec: SecureRun) -> None:
     with pytest.raises(ValueError, match="agent:tb0"):
         sec.client_config_path("agent:tb9")

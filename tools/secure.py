@@ -320,6 +320,14 @@ class SecureRun:
         self._check_role(role)
         return self.workdir / f"{username(role)}.json5"
 
+    def zenoh_args(self, role: str) -> list[str]:
+        """The command-line arguments giving a zencbf process ``role``'s config.
+
+        ``role`` may also be ``"router"``: ``["--zenoh-config", <router.json5>]``.
+        """
+        path = self.router_config_path if role == "router" else self.client_config_path(role)
+        return ["--zenoh-config", str(path)]
+
     def credentials(self, role: str) -> tuple[str, str]:
         """(username, password) of ``role``."""
         self._check_role(role)
