@@ -110,19 +110,35 @@ def logs(tmp_path: Path) -> str:
     )
 
 
-def test_the_agents_namespace_holds_only_its_own_address_and_reaches_the_other(
-    hosts: Hosts,
-) -> None:
+def test_the_agents_namespace_reaches_the_router_host_over_the_veth_link(hosts: Hosts) -> None:
     own_addrs = _ip("-n", hosts.b, "-o", "addr", "show").stdout
     assert HOST_B in own_addrs and HOST_A not in own_addrs
-    if shutil.which("ping") is None:
-        pytest.skip("no `ping` to check the link itself")
-    ping = subprocess.run(
-        ["ip", "netns", "exec", hosts.b, "ping", "-c", "1", "-W", "2", HOST_A],
-        capture_output=True,
-        timeout=30,
+    server = (
+        "import socket\n"
+        f"s = socket.create_server(({HOST_A!r}, {PORT}))\n"
+        "print('listening', flush=True)\n"
+        "c, _ = s.accept(); c.sendall(c.recv(64)[::-1]); c.close()\n"
     )
-    assert ping.returncode == 0, "the veth link does not carry packets"
+    client = (
+        "import socket\n"
+        f"c = socket.create_connection(({HOST_A!r}, {PORT}), timeout=10)\n"
+        "c.sendall(b'olleh'); print(c.recv(64).decode())\n"
+    )
+    exec_in = ["ip", "netns", "exec"]
+    with subprocess.Popen(
+        [*exec_in, hosts.a, sys.executable, "-c", server], stdout=subprocess.PIPE, text=True
+    ) as srv:
+        try:
+            assert srv.stdout is not None and srv.stdout.readline() == "listening\n"
+            out = subprocess.run(
+                [*exec_in, hosts.b, sys.executable, "-c", client],
+                capture_output=True,
+                text=True,
+                timeout=30,
+            )
+            assert out.stdout.strip() == "hello", out.stderr
+        finally:
+            srv.kill()
 
 
 @pytest.mark.parametrize("secure", [False, True], ids=["plain", "secure"])
