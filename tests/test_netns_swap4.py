@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -51,12 +52,22 @@ def _must(*args: str) -> None:
         raise RuntimeError(f"ip {' '.join(args)} failed: {proc.stderr.strip()}")
 
 
+def _remove_stale_namespaces() -> None:
+    """Delete namespaces this test left behind in a run that was killed (its pid is gone)."""
+    for line in _ip("netns", "list").stdout.splitlines():
+        name = line.split()[0] if line.split() else ""
+        m = re.fullmatch(r"zcbf(\d+)[ab]", name)
+        if m and not Path(f"/proc/{m.group(1)}").exists():
+            _ip("netns", "del", name)
+
+
 @pytest.fixture
 def hosts() -> Iterator[Hosts]:
     if shutil.which("ip") is None:
         pytest.skip("no `ip` command (install iproute2) to make network namespaces")
     if os.geteuid() != 0:
         pytest.skip("making network namespaces needs root")
+    _remove_stale_namespaces()
     tag = f"zcbf{os.getpid()}"
     h = Hosts(a=f"{tag}a", b=f"{tag}b")
     made: list[str] = []
