@@ -324,7 +324,7 @@ class LidarSafety:
         Args:
             directions: (M,) complex unit vectors ``cos a + i sin a`` of each return's
                 world-frame angle a, in ray order.
-            ranges: (M,) float64 ranges (m).
+            ranges: (M,) ranges (m), float64 or float32 (the sums are float64 anyway).
             qx, qy: the query point (m), relative to the scan origin.
         """
         m = self._check(len(ranges))
@@ -332,7 +332,7 @@ class LidarSafety:
             return self._nothing()
         views = self._views_m.get(m) or self._make_views_m(m)
         np.multiply(directions, ranges, out=views[0])
-        np.multiply(ranges, ranges, out=views[1])
+        np.multiply(ranges, ranges, out=views[1], dtype=np.float64)
         return self._evaluate(m, qx, qy)
 
     def _check(self, m: int) -> int:

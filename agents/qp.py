@@ -233,6 +233,8 @@ class CbfQp:
         self._px = np.array([2.0, 2.0, 0.0, 0.0, 2.0])
         # A by columns: u_x in rows 0 1 2, u_y in rows 0 1 3, s in rows 0 1 4
         self._ax = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0])
+        self._warm_x = np.array([0.0, 0.0, 1.0])
+        self._warm_y = np.zeros(5)
         self.reset()
 
     def reset(self) -> None:
@@ -255,8 +257,11 @@ class CbfQp:
         """Warm start at u (m/s), s = 1, with the multiplier of the s row that makes
         the s component of the stationarity condition hold (the others zero)."""
         unx, uny = unom
-        y_s = 2.0 * (unx * ux + uny * uy - unx * unx - uny * uny - 1.0)
-        self._solver.warm_start(np.array([ux, uy, 1.0]), np.array([0.0, 0.0, 0.0, 0.0, y_s]))
+        x, y = self._warm_x, self._warm_y
+        x[0] = ux
+        x[1] = uy
+        y[4] = 2.0 * (unx * ux + uny * uy - unx * unx - uny * uny - 1.0)
+        self._solver.warm_start(x, y)
 
     def solve(
         self,
