@@ -8,6 +8,23 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+#: Vectors shorter than this are scaled up (exactly, by a power of two) before being
+#: normalised: dividing subnormal components by their subnormal norm is inexact.
+_TINY = 2.0**-500
+_SCALE = 2.0**600
+
+
+def _unit(x: float, y: float) -> tuple[float, float] | None:
+    """``(x, y) / |(x, y)|``, accurate down to subnormal components; None for (0, 0)."""
+    n = math.hypot(x, y)
+    if n == 0.0:
+        return None
+    if n < _TINY:
+        x *= _SCALE
+        y *= _SCALE
+        n = math.hypot(x, y)
+    return x / n, y / n
+
 
 def circulation_coefficient(
     unom_x: float,
@@ -26,12 +43,9 @@ def circulation_coefficient(
     ``k_cir = 2 / (1 + exp(-a (cos psi / max(h, b) - 1/h_c0))) - 1``, evaluated as the
     identical but overflow-free ``tanh(a (cos psi / max(h, b) - 1/h_c0) / 2)``.
     """
-    nu = math.hypot(unom_x, unom_y)
-    ng = math.hypot(grad_x, grad_y)
-    if nu > 0.0 and ng > 0.0:
-        cos_psi = -((unom_x / nu) * (grad_x / ng) + (unom_y / nu) * (grad_y / ng))
-    else:
-        cos_psi = 0.0
+    u = _unit(unom_x, unom_y)
+    g = _unit(grad_x, grad_y)
+    cos_psi = 0.0 if u is None or g is None else -(u[0] * g[0] + u[1] * g[1])
     z = a * (cos_psi / max(h, b) - 1.0 / h_c0)
     return math.tanh(0.5 * z)
 
@@ -49,10 +63,10 @@ def circulation_direction(
     ``theta_cir = +pi/2`` (the published code's fixed choice) gives ``(-g_y, g_x)/|g|``
     exactly, without trigonometric rounding.
     """
-    ng = math.hypot(grad_x, grad_y)
-    if ng == 0.0:
+    g = _unit(grad_x, grad_y)
+    if g is None:
         return 0.0, 0.0
-    gx, gy = grad_x / ng, grad_y / ng
+    gx, gy = g
     if theta_cir == math.pi / 2.0:
         return -gy, gx
     if theta_cir == -math.pi / 2.0:

@@ -62,6 +62,18 @@ def test_u_cir_is_grad_h_turned_a_quarter_left(gx, gy):
         assert gx * cy - gy * cx > 0.0  # counter-clockwise from grad h
 
 
+def test_u_cir_of_a_subnormal_gradient_is_still_a_unit_vector():
+    cx, cy = circulation_direction(5e-324, 5e-324)  # found by hypothesis
+    assert math.hypot(cx, cy) == pytest.approx(1.0)
+    assert (cx, cy) == pytest.approx((-math.sqrt(0.5), math.sqrt(0.5)))
+
+
+def test_cos_psi_of_subnormal_vectors_stays_within_one():
+    # u_nom straight into a subnormal grad h: cos psi = 1, not sqrt 2 from rounding
+    got = circulation_coefficient(5e-324, 5e-324, -5e-324, -5e-324, 0.5, a=P.a, h_c0=P.h_c0, b=P.b)
+    assert got == pytest.approx(math.tanh(0.5 * P.a * (1.0 / max(0.5, P.b) - 1.0 / P.h_c0)))
+
+
 def test_hold_starts_above_the_threshold_and_remembers_d0():
     assert start_hold(HoldState(), 0.995, 1.7, hold_threshold=0.99) == HoldState(True, 1.7)
     assert start_hold(HoldState(), 0.98, 1.7, hold_threshold=0.99).hold is False
