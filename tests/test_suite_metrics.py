@@ -8,10 +8,11 @@ from tools.suite import (
     DEADLOCK_AFTER,
     RobotSeries,
     aggregate,
+    first_stall,
+    moved_at_end,
     robot_outcome,
     run_metrics,
     slowdown,
-    still_spans,
 )
 
 DT = 0.02
@@ -64,65 +65,81 @@ def test_slowdown_is_none_without_a_nominal_input():
     assert slowdown([], [], [], t_reach=None) is None
 
 
-def test_still_time_at_the_end_counts_from_the_last_move():
-    at_end, longest = still_spans(_ticks(801), _moving_then_still(10.0, 6.0), [0.0] * 801)
-    assert at_end == pytest.approx(6.0)
-    assert longest == pytest.approx(6.0)
+def test_a_stall_is_first_flagged_5_s_after_the_robot_stopped():
+    xs = _moving_then_still(10.0, 8.0)
+    assert first_stall(_ticks(len(xs)), xs, [0.0] * len(xs)) == pytest.approx(10.0 + 4.5, abs=0.03)
 
 
-def test_a_robot_moving_at_the_end_is_not_still():
-    xs = _moving_then_still(1.0, 3.0) + [1.0]
-    at_end, longest = still_spans(_ticks(len(xs)), xs, [0.0] * len(xs))
-    assert at_end == 0.0 and longest == pytest.approx(3.0)
+def test_dithering_in_place_is_a_stall():
+    xs = [0.02 * (k % 2) for k in range(400)]  # 1 m/s back and forth, nowhere
+    assert first_stall(_ticks(400), xs, [0.0] * 400) == pytest.approx(DEADLOCK_AFTER)
 
 
-def test_creeping_below_1_cm_per_s_is_standing_still():
-    xs = [k * 0.009 * DT for k in range(500)]
-    assert still_spans(_ticks(500), xs, [0.0] * 500)[0] == pytest.approx(499 * DT)
+def test_driving_at_2_cm_per_s_is_no_stall():
+    xs = [k * 0.02 * DT for k in range(600)]
+    assert first_stall(_ticks(600), xs, [0.0] * 600) is None
 
 
-def test_a_robot_still_for_5_s_away_from_its_goal_is_deadlocked():
-    series = _series(_moving_then_still(2.0, DEADLOCK_AFTER + 0.1))
-    out = robot_outcome(_robot(), series)
-    assert (out["deadlock"], out["livelock"], out["late"]) == (True, False, False)
+def test_motion_at_the_end_is_the_net_displacement_over_the_last_5_s():
+    xs = _moving_then_still(10.0, 2.0)
+    assert moved_at_end(_ticks(len(xs)), xs, [0.0] * len(xs)) == pytest.approx(0.3, abs=1e-9)
+    assert moved_at_end(_ticks(10), [0.0] * 10, [0.0] * 10) is None
 
 
-def test_a_robot_still_for_less_than_5_s_is_not_deadlocked():
-    out = robot_outcome(_robot(), _series(_moving_then_still(2.0, DEADLOCK_AFTER - 0.5)))
-    assert out["deadlock"] is False and out["late"] is True
+def test_a_robot_standing_still_at_the_end_away_from_its_goal_is_deadlocked():
+    out = robot_outcome(_robot(), _series(_moving_then_still(2.0, DEADLOCK_AFTER + 0.1)))
+    assert (out["failure"], out["deadlock"], out["livelock"]) == ("deadlock", True, False)
+    assert out["deadlock_at"] == pytest.approx(2.0 + 4.5, abs=0.03)
 
 
-def test_a_robot_still_circulating_at_the_end_is_livelocked():
+def test_a_robot_that_stopped_briefly_and_drives_on_is_late():
+    out = robot_outcome(_robot(), _series(_moving_then_still(2.0, DEADLOCK_AFTER - 1.0) + [1.0]))
+    assert out["failure"] == "late" and out["deadlock_at"] is None
+
+
+def test_a_robot_moving_and_circulating_at_the_end_is_livelocked():
     out = robot_outcome(_robot(), _series(_moving_then_still(10.0, 0.0), circulating=True))
-    assert (out["deadlock"], out["livelock"]) == (False, True)
+    assert (out["failure"], out["deadlock"], out["livelock"]) == ("livelock", False, True)
 
 
-def test_a_robot_at_its_goal_is_neither_deadlocked_nor_livelocked():
+def test_a_robot_standing_still_while_circulating_is_deadlocked_not_livelocked():
+    out = robot_outcome(_robot(), _series(_moving_then_still(1.0, 9.0), circulating=True))
+    assert out["failure"] == "deadlock"
+
+
+def test_cbf_qp_never_circulates():
+    series = _series(_moving_then_still(10.0, 0.0), circulating=True)
+    out = robot_outcome(_robot(variant="cbf-qp"), series)
+    assert out["circulating_at_end"] is False and out["failure"] == "late"
+
+
+def test_a_robot_at_its_goal_has_no_failure():
     series = _series(_moving_then_still(2.0, 10.0), circulating=True)
     out = robot_outcome(_robot(reached=True, t_reach=2.0), series)
-    assert (out["deadlock"], out["livelock"], out["late"], out["still_s"]) == (
-        False,
-        False,
-        False,
-        0.0,
-    )
+    assert (out["failure"], out["deadlock"], out["livelock"]) == (None, False, False)
     assert out["slowdown"] == pytest.approx(0.5)
 
 
-def test_fields_the_world_reports_win_over_the_observed_series():
-    robot = _robot(slowdown=0.9, still_s=0.0, circulating_at_end=False, deadlock=False)
-    out = robot_outcome(robot, _series(_moving_then_still(1.0, 9.0), circulating=True))
-    assert (out["slowdown"], out["still_s"], out["deadlock"], out["livelock"]) == (
-        0.9,
-        0.0,
-        False,
-        False,
-    )
+def test_world_fields_win_over_the_observed_series():
+    robot = _robot(slowdown=0.9, deadlock=True, deadlock_at=3.0, livelock=False)
+    out = robot_outcome(robot, _series(_moving_then_still(10.0, 0.0)))
+    assert (out["slowdown"], out["deadlock_at"], out["failure"]) == (0.9, 3.0, "deadlock")
+
+
+def test_world_flags_alone_call_a_robot_that_once_stood_still_deadlocked():
+    out = robot_outcome(_robot(deadlock=True, deadlock_at=3.0, livelock=True), None)
+    assert out["failure"] == "deadlock"
+
+
+def test_a_robot_the_world_saw_stall_but_that_circulates_at_the_end_is_livelocked():
+    robot = _robot(deadlock=True, deadlock_at=3.0, livelock=True)
+    out = robot_outcome(robot, _series(_moving_then_still(10.0, 0.0), circulating=True))
+    assert out["failure"] == "livelock"
 
 
 def test_without_series_or_world_fields_the_failure_kind_is_unknown():
     out = robot_outcome(_robot(), None)
-    assert out["deadlock"] is None and out["livelock"] is None and out["slowdown"] is None
+    assert out["failure"] is None and out["slowdown"] is None
     assert (
         run_metrics({"success": False, "contacts": 0, "robots": [_robot()]}, [out])["unknown"] == 1
     )
@@ -142,7 +159,13 @@ def test_run_metrics_from_a_summary():
     robots = [_robot("tb0", reached=True, t_reach=8.0, clearance=0.12), _robot("tb1")]
     outcomes = [
         {"reached": True, "slowdown": 0.8, "deadlock": False, "livelock": False},
-        {"reached": False, "slowdown": 0.4, "deadlock": True, "livelock": False},
+        {
+            "reached": False,
+            "slowdown": 0.4,
+            "deadlock": True,
+            "livelock": False,
+            "failure": "deadlock",
+        },
     ]
     m = run_metrics(_summary(*robots, contacts=2), outcomes)
     assert m == {

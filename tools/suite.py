@@ -4,8 +4,9 @@ Runs every (variant, family, seed) of the plan as one ``zencbf run`` (router, wo
 one agent process per robot; lockstep clock), then reports per variant and family:
 success rate, contacts, minimum clearance, mean time to goal of the robots that
 reached it, slowdown (|u| / |u_nom| while driving to the goal), and how the robots
-that did not arrive failed: *deadlock* (stood still, speed < 1 cm/s, for the last
-5 s or more) or *livelock* (still circulating when the time budget ended).
+that did not arrive failed: *deadlock* (standing still: less than 5 cm of net motion
+in the last 5 s) or *livelock* (still moving and circulating when the time budget
+ended).
 
 Output: a markdown table (``--md``), JSON with every run's summary (``--json``), and
 a progress bar on stderr (runs done / total, ETA). Families: see
@@ -25,6 +26,7 @@ import json
 import math
 import os
 import platform
+import struct
 import subprocess
 import sys
 import threading
@@ -40,9 +42,9 @@ from tools.suite_families import FAMILIES, FamilyError, family
 DEFAULT_VARIANTS: tuple[str, ...] = ("ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp")
 #: The CI slice: family -> seeds (0 .. n-1).
 QUICK_PLAN = "swap-8:3,trap-random:1,nonconvex-paper:1"
-#: A robot moving slower than this (m/s) stands still.
+#: A robot whose net motion over DEADLOCK_AFTER s is below STILL_SPEED x that (m/s)
+#: stands still (the world's ``deadlock`` uses the same rule, world/node.py).
 STILL_SPEED = 0.01
-#: Standing still this long (s) at the end of a run, away from the goal, is a deadlock.
 DEADLOCK_AFTER = 5.0
 
 
@@ -111,6 +113,60 @@ def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, int]]) -> l
 # ---------------------------------------------------------------------------
 
 
+_CDR_LE = b"\x00\x01"
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+_FILTER_SCALARS = struct.Struct("<5d")  # h, grad_h[2], k_cir, k_sts
+_TWO_VECTORS = struct.Struct("<4d")  # u_nom[2], u[2]
+_XY = struct.Struct("<2d")
+
+
+def _aligned(pos: int, size: int) -> int:
+    """``pos`` moved up to a multiple of ``size``, counted after the 4-byte CDR header."""
+    return pos + (-(pos - 4)) % size
+
+
+def _after_string(data: bytes, pos: int) -> int:
+    pos = _aligned(pos, 4)
+    return pos + 4 + _U32.unpack_from(data, pos)[0]
+
+
+def filter_fields(data: bytes) -> tuple[float, float, float, bool]:
+    """``(stamp s, |u|, |u_nom|, circulating)`` of a CDR ``FilterRecord``, read in place.
+
+    Reads only the fields the suite needs (a few microseconds instead of a full
+    decode of the kept LiDAR points); ``circulating`` is ``hold or k_sts > 0``.
+
+    Raises:
+        ValueError: not little-endian CDR, or too short (``struct.error``).
+    """
+    if data[:2] != _CDR_LE:
+        raise ValueError("not a little-endian CDR payload")
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    pos = _after_string(data, 12)  # header.frame_id
+    pos = _aligned(pos, 4) + 4  # seq
+    pos = _after_string(data, pos)  # variant
+    pos = _aligned(pos, 8)
+    k_sts = _FILTER_SCALARS.unpack_from(data, pos)[4]
+    pos += _FILTER_SCALARS.size
+    hold = data[pos] != 0
+    n0, n1, u0, u1 = _TWO_VECTORS.unpack_from(data, _aligned(pos + 1, 8))
+    return sec + nsec * 1e-9, math.hypot(u0, u1), math.hypot(n0, n1), bool(hold or k_sts > 0.0)
+
+
+def pose_fields(data: bytes) -> tuple[float, float, float]:
+    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped``, read in place.
+
+    Raises:
+        ValueError: not little-endian CDR, or too short (``struct.error``).
+    """
+    if data[:2] != _CDR_LE:
+        raise ValueError("not a little-endian CDR payload")
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    x, y = _XY.unpack_from(data, _aligned(_after_string(data, 12), 8))
+    return sec + nsec * 1e-9, x, y
+
+
 @dataclass
 class RobotSeries:
     """What the suite saw of one robot during a run.
@@ -149,51 +205,42 @@ class Observer:
         return s
 
     def open(self) -> None:
+        """Connect to the run's router and subscribe (before the run starts)."""
         import zenoh
 
         from schemas import keys
-        from schemas.codec import DecodeError, decode
-        from schemas.messages import FilterRecord, PoseStamped
         from tools.zenoh_conf import make_config
 
-        def robot_of(sample: zenoh.Sample) -> str | None:
-            try:
-                return keys.parse_key(self.prefix, str(sample.key_expr))[0]
-            except ValueError:
-                return None
+        def on(reader: Callable[[bytes], tuple], store: Callable[[RobotSeries, tuple], None]):
+            def callback(sample: zenoh.Sample) -> None:
+                try:
+                    robot = keys.parse_key(self.prefix, str(sample.key_expr))[0]
+                    fields = reader(sample.payload.to_bytes())
+                except (ValueError, struct.error):
+                    self.bad += 1
+                    return
+                store(self._series(robot), fields)
 
-        def on_filter(sample: zenoh.Sample) -> None:
-            robot = robot_of(sample)
-            try:
-                msg = decode(FilterRecord, sample.payload)
-            except DecodeError:
-                self.bad += 1
-                return
-            if robot is None:
-                return
-            s = self._series(robot)
-            s.filter_t.append(msg.header.stamp.to_sec())
-            s.u.append(math.hypot(float(msg.u[0]), float(msg.u[1])))
-            s.u_nom.append(math.hypot(float(msg.u_nom[0]), float(msg.u_nom[1])))
-            s.circulating.append(bool(msg.hold or msg.k_sts > 0.0))
+            return callback
 
-        def on_pose(sample: zenoh.Sample) -> None:
-            robot = robot_of(sample)
-            try:
-                msg = decode(PoseStamped, sample.payload)
-            except DecodeError:
-                self.bad += 1
-                return
-            if robot is None:
-                return
-            s = self._series(robot)
-            s.pose_t.append(msg.header.stamp.to_sec())
-            s.x.append(msg.pose.position.x)
-            s.y.append(msg.pose.position.y)
+        def store_filter(s: RobotSeries, f: tuple) -> None:
+            s.filter_t.append(f[0])
+            s.u.append(f[1])
+            s.u_nom.append(f[2])
+            s.circulating.append(f[3])
+
+        def store_pose(s: RobotSeries, f: tuple) -> None:
+            s.pose_t.append(f[0])
+            s.x.append(f[1])
+            s.y.append(f[2])
 
         self._session = zenoh.open(make_config(connect=[self.endpoint]))
-        self._session.declare_subscriber(keys.all_robots_key(self.prefix, "filter"), on_filter)
-        self._session.declare_subscriber(keys.all_robots_key(self.prefix, "pose"), on_pose)
+        for topic, reader, store in (
+            ("filter", filter_fields, store_filter),
+            ("pose", pose_fields, store_pose),
+        ):
+            key = keys.all_robots_key(self.prefix, topic)
+            self._session.declare_subscriber(key, on(reader, store))
 
     def close(self) -> None:
         if self._session is not None:
@@ -225,78 +272,105 @@ def slowdown(
     return num / den if den > 0 else None
 
 
-def still_spans(
-    t: Sequence[float], x: Sequence[float], y: Sequence[float], *, speed: float = STILL_SPEED
-) -> tuple[float, float]:
-    """``(still at the end, longest still stretch)`` in seconds, from poses at stamps ``t``.
+def _stall_moves(
+    t: Sequence[float], x: Sequence[float], y: Sequence[float], window: float
+) -> tuple[Any, Any]:
+    """Stamps with a full ``window`` behind them, and the net displacement (m) over it."""
+    import numpy as np
 
-    Between two consecutive poses the robot moved at ``distance / dt``; it stands
-    still while that is below ``speed`` (m/s). The first value is the time from the
-    last moment it moved to the last pose (the whole series if it never moved).
+    ta = np.asarray(t, dtype=float)
+    if ta.size < 2:
+        return ta[:0], ta[:0]
+    xy = np.column_stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)])
+    back = np.searchsorted(ta, ta - window - 1e-9)  # first pose at or after t - window
+    full = ta - ta[0] >= window - 1e-9
+    moved = np.hypot(*(xy - xy[back]).T)
+    return ta[full], moved[full]
+
+
+def first_stall(
+    t: Sequence[float],
+    x: Sequence[float],
+    y: Sequence[float],
+    *,
+    window: float = DEADLOCK_AFTER,
+    speed: float = STILL_SPEED,
+) -> float | None:
+    """First stamp (s) at which the robot had moved less than ``speed * window`` m
+    (net) over the ``window`` s before it, from poses at stamps ``t``; None if never.
+
+    Net displacement, so dithering in place counts as standing still (the world's
+    ``deadlock_at`` uses the same rule).
     """
-    if len(t) < 2:
-        return 0.0, 0.0
-    longest = 0.0
-    since = t[0]
-    for k in range(1, len(t)):
-        dt = t[k] - t[k - 1]
-        if dt <= 0:
-            continue
-        if math.hypot(x[k] - x[k - 1], y[k] - y[k - 1]) >= speed * dt:
-            longest = max(longest, t[k - 1] - since)
-            since = t[k]
-    end = t[-1] - since
-    return end, max(longest, end)
+    stamps, moved = _stall_moves(t, x, y, window)
+    hits = (moved < speed * window).nonzero()[0]
+    return float(stamps[hits[0]]) if hits.size else None
+
+
+def moved_at_end(
+    t: Sequence[float], x: Sequence[float], y: Sequence[float], *, window: float = DEADLOCK_AFTER
+) -> float | None:
+    """Net displacement (m) over the last ``window`` s of the poses; None if shorter."""
+    _, moved = _stall_moves(t, x, y, window)
+    return float(moved[-1]) if moved.size else None
 
 
 def robot_outcome(robot: dict, series: RobotSeries | None) -> dict:
-    """One robot's suite metrics from its summary entry, its series, or neither.
+    """One robot's suite metrics from its summary entry, its observed series, or both.
 
-    Fields the world reports itself (``slowdown``, ``still_s``, ``max_still_s``,
-    ``circulating_at_end``, ``deadlock``, ``livelock``) win over the series; what
-    neither gives is None. A robot that did not reach its goal is in ``deadlock``
-    when it stood still for the last :data:`DEADLOCK_AFTER` s or more, else in
-    ``livelock`` when it was circulating at the end, else just ``late``.
+    The world's own fields (``slowdown``, ``deadlock``, ``deadlock_at``, ``livelock``)
+    win over the series. ``failure`` says how a robot that did not reach its goal
+    failed, one of:
+
+    * ``"deadlock"``: it stands still at the end (net motion over the last
+      :data:`DEADLOCK_AFTER` s below ``STILL_SPEED * DEADLOCK_AFTER``); or, when the
+      end is not known, it stood still like that at some point (world ``deadlock``);
+    * ``"livelock"``: it still moves at the end and is circulating (hold or
+      k_sts > 0; never for ``cbf-qp``, which has no circulation);
+    * ``"late"``: neither: still driving when the time budget ended;
+    * None: not known (neither the world nor the series says).
     """
     reached = bool(robot.get("reached"))
     t_reach = robot.get("t_reach")
+    variant = robot.get("variant", "")
     out: dict[str, Any] = {
         "name": robot.get("name"),
         "reached": reached,
         "t_reach": t_reach,
         "slowdown": robot.get("slowdown"),
-        "still_s": robot.get("still_s"),
-        "max_still_s": robot.get("max_still_s"),
-        "circulating_at_end": robot.get("circulating_at_end"),
-        "source": "world",
+        "deadlock_at": robot.get("deadlock_at"),
+        "moved_last_s": None,
+        "circulating_at_end": None,
     }
+    stalled = robot.get("deadlock")  # stood still at some point, never reached
+    circulating = robot.get("livelock")  # not reached, circulating at the end
     if series is not None:
         if out["slowdown"] is None and series.filter_t:
             out["slowdown"] = slowdown(series.filter_t, series.u, series.u_nom, t_reach)
-        if out["still_s"] is None and len(series.pose_t) >= 2:
-            if reached:
-                cut = sum(1 for ti in series.pose_t if ti <= t_reach)
-                at_end, longest = still_spans(series.pose_t[:cut], series.x[:cut], series.y[:cut])
-                out["still_s"], out["max_still_s"] = 0.0, longest
-            else:
-                at_end, longest = still_spans(series.pose_t, series.x, series.y)
-                out["still_s"], out["max_still_s"] = at_end, longest
-        if out["circulating_at_end"] is None and series.circulating:
-            out["circulating_at_end"] = series.circulating[-1]
-        out["source"] = "observer"
-    deadlock, livelock = robot.get("deadlock"), robot.get("livelock")
-    if deadlock is None:
-        if reached:
-            deadlock = False
-        elif out["still_s"] is not None:
-            deadlock = out["still_s"] >= DEADLOCK_AFTER
-    if livelock is None:
-        if reached or deadlock:
-            livelock = False
-        elif out["circulating_at_end"] is not None:
-            livelock = bool(out["circulating_at_end"])
-    out["deadlock"], out["livelock"] = deadlock, livelock
-    out["late"] = not reached and deadlock is False and livelock is False
+        if series.circulating:
+            out["circulating_at_end"] = series.circulating[-1] and variant != "cbf-qp"
+        if not reached and len(series.pose_t) >= 2:
+            out["moved_last_s"] = moved_at_end(series.pose_t, series.x, series.y)
+            if "deadlock" not in robot:
+                out["deadlock_at"] = first_stall(series.pose_t, series.x, series.y)
+                stalled = out["deadlock_at"] is not None
+        if circulating is None and out["circulating_at_end"] is not None:
+            circulating = not reached and out["circulating_at_end"]
+    failure = None
+    if not reached:
+        moved = out["moved_last_s"]
+        still_at_end = None if moved is None else moved < STILL_SPEED * DEADLOCK_AFTER
+        if still_at_end or (still_at_end is None and stalled):
+            failure = "deadlock"
+        elif circulating:
+            failure = "livelock"
+        elif stalled:
+            failure = "deadlock"
+        elif stalled is not None and circulating is not None:
+            failure = "late"
+    out["failure"] = failure
+    out["deadlock"] = failure == "deadlock"
+    out["livelock"] = failure == "livelock"
     return out
 
 
@@ -314,9 +388,7 @@ def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
         "slowdown": [o["slowdown"] for o in outcomes if o.get("slowdown") is not None],
         "deadlocks": sum(1 for o in outcomes if o.get("deadlock")),
         "livelocks": sum(1 for o in outcomes if o.get("livelock")),
-        "unknown": sum(
-            1 for o in outcomes if not o["reached"] and None in (o["deadlock"], o["livelock"])
-        ),
+        "unknown": sum(1 for o in outcomes if not o["reached"] and o.get("failure") is None),
         "sim_s": summary.get("sim_s"),
     }
 
@@ -443,9 +515,9 @@ def markdown_report(rows: Sequence[dict], meta: dict) -> str:
         "",
         "success: every robot at its goal and no contact; min clearance over all runs; "
         "mean t_goal over robots that reached their goal; slowdown: sum |u| / sum |u_nom| "
-        f"before the goal, mean over robots; deadlocks / livelocks: robots (speed < "
-        f"{STILL_SPEED * 100:g} cm/s for the last {DEADLOCK_AFTER:g} s / still circulating "
-        "at the end), see docs/suite.md.",
+        "before the goal, mean over robots; deadlocks / livelocks: robots not at their goal "
+        f"standing still (moved < {STILL_SPEED * DEADLOCK_AFTER * 100:g} cm in "
+        f"{DEADLOCK_AFTER:g} s) / still moving and circulating at the end; see docs/suite.md.",
         "",
     ]
     return "\n".join(lines)
