@@ -151,3 +151,62 @@ def test_eta_weighs_the_runs_left_by_their_cost():
     bar.t0 -= 10.0  # the first run (cost 1) took 10 s
     bar.finished(0, "")
     assert 29.0 < bar.eta() < 31.5  # 3 cost units left at 10 s each
+
+
+def _fake_execute(failing: set[str]):
+    def execute(spec, *, observe=True):
+        ok = spec.variant not in failing
+        result = _result(spec.variant, spec.family, spec.seed, ok)
+        return {**result, "exit_code": 0 if ok else 1, "robots_n": 2, "scenario": "x"}
+
+    return execute
+
+
+def _main(argv):
+    import argparse
+
+    from tools import suite
+
+    parser = argparse.ArgumentParser()
+    suite.add_arguments(parser)
+    return suite.main(parser.parse_args(argv))
+
+
+def test_command_writes_both_files_and_exits_0_when_every_run_succeeds(tmp_path, monkeypatch):
+    from tools import suite
+
+    monkeypatch.setattr(suite, "execute", _fake_execute(set()))
+    args = ["--families", "swap-2:2", "--variants", "ce-cbf"]
+    assert _main([*args, "--json", str(tmp_path / "s.json"), "--md", str(tmp_path / "s.md")]) == 0
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert doc["meta"]["partial"] is False and doc["meta"]["runs_done"] == 2
+    assert "| ce-cbf | swap-2 | 2 | 100 % |" in (tmp_path / "s.md").read_text()
+
+
+def test_command_exits_1_only_when_a_required_variant_fails(monkeypatch, capsys):
+    from tools import suite
+
+    monkeypatch.setattr(suite, "execute", _fake_execute({"cbf-qp"}))
+    args = ["--families", "swap-2:1", "--variants", "ce-cbf,cbf-qp"]
+    assert _main(args) == 1
+    assert "failed: cbf-qp swap-2 seed 0" in capsys.readouterr().err
+    assert _main([*args, "--require", "ce-cbf"]) == 0
+
+
+def test_command_refuses_an_unknown_variant_or_family(capsys):
+    assert _main(["--variants", "ce-cbf,nope"]) == 2
+    assert "unknown variant(s) ['nope']" in capsys.readouterr().err
+    assert _main(["--families", "swap-5"]) == 2
+    assert "unknown family 'swap-5'" in capsys.readouterr().err
+
+
+def test_quick_is_the_ci_slice(capsys):
+    assert _main(["--quick", "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split(":")[0] for line in lines] == [
+        "ce-cbf swap-8 s0",
+        "ce-cbf swap-8 s1",
+        "ce-cbf swap-8 s2",
+        "ce-cbf trap-random s0",
+        "ce-cbf nonconvex-paper s0",
+    ]
