@@ -73,3 +73,24 @@ def test_delayed_5hz_scans_still_resolve_swap4(tmp_path):
     assert code == 0, s["violations"]
     assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0
     assert all(r["timeouts"] == 0 for r in s["robots"])
+
+
+def test_secure_run_completes_under_the_generated_acl(tmp_path):
+    code, s = run_summary(tmp_path, "swap4", "--secure")
+    assert code == 0, s["violations"]
+    assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0
+
+
+def test_secure_refuses_an_outside_router(tmp_path):
+    proc = zencbf(
+        "run",
+        "swap4",
+        "--secure",
+        "--connect",
+        "tcp/127.0.0.1:7447",
+        "--quiet",
+        "--no-record",
+        "--runs-dir",
+        str(tmp_path),
+    )
+    assert proc.returncode == 2 and "--secure" in proc.stderr

@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("tools.report", "per-robot summary of a run, from its MCAP log alone"),
     "plot": ("tools.plot", "paper-style figures (PNG) from an MCAP log"),
     "view": ("tools.view", "browser viewer (viser) for a live run or a log"),
+    "secure-config": ("tools.secure_cli", "write per-run logins, router ACL and Zenoh configs"),
 }
 
 

@@ -33,6 +33,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from world.scenario import Scenario, ScenarioError, load_scenario
 
@@ -80,6 +81,7 @@ class RunConfig:
     view: bool = False
     view_port: int = 8080
     respawn: bool = False
+    secure: bool = False
 
 
 class Launcher:
@@ -94,6 +96,14 @@ class Launcher:
         self.scenario_file = workdir / f"{cfg.scenario.name}.toml"
         self.scenario_file.write_text(cfg.scenario.source_text)
         self.summary_file = workdir / "summary.json"
+        self.secure = None
+        if cfg.secure:
+            from tools.secure import SecureRun
+
+            # Per-run logins and an ACL from the scenario; deleted with the run's directory.
+            self.secure = SecureRun.create(
+                cfg.scenario, workdir / "secure", listen=self.endpoint, prefix=cfg.prefix
+            )
         log_path = cfg.log or workdir / "run.log"
         self.log = open(log_path, "ab", buffering=0)  # noqa: SIM115 - closed in close()
         self.log_path = log_path
@@ -123,9 +133,12 @@ class Launcher:
     def start_all(self) -> Child:
         """Start router, recorder, agents and world; return the world's child."""
         cfg = self.cfg
-        conn = ["--connect", self.endpoint, "--prefix", cfg.prefix]
+        conn = self.zenoh_args
         if cfg.endpoint is None:
-            self.start("router", ["router", "--listen", self.endpoint])
+            if self.secure is not None:
+                self.start("router", ["router", *self.secure.zenoh_args("router")])
+            else:
+                self.start("router", ["router", "--listen", self.endpoint])
         if cfg.record is not None:
             cfg.record.parent.mkdir(parents=True, exist_ok=True)
             rec_args = ["record", "-o", str(cfg.record), "--scenario", str(self.scenario_file)]
@@ -141,18 +154,34 @@ class Launcher:
                 },
             }
             rec_args += ["--meta", f"run={json.dumps(run_params)}"]
-            self.start("recorder", [*rec_args, "--quiet", *conn], essential=False)
+            self.start("recorder", [*rec_args, "--quiet", *conn("recorder")], essential=False)
         if cfg.view:
-            self.start("viewer", ["view", *conn, "--port", str(cfg.view_port)], essential=False)
+            view_args = ["view", *conn("viewer"), "--port", str(cfg.view_port)]
+            self.start("viewer", view_args, essential=False)
         for r in cfg.scenario.robots:
             extra = cfg.extra_agent_args.get(r.name, [])
-            args = ["agent", "--robot", r.name, "--scenario", str(self.scenario_file), *conn]
+            args = ["agent", "--robot", r.name, "--scenario", str(self.scenario_file)]
+            args += conn(f"agent:{r.name}")
             self.start(f"agent {r.name}", [*args, *extra])
         world_args = ["world", str(self.scenario_file), "--summary", str(self.summary_file)]
         world_args += ["--clock", "realtime" if cfg.realtime else "lockstep"]
         if cfg.timeout is not None:
             world_args += ["--timeout", str(cfg.timeout)]
-        return self.start("world", [*world_args, *conn, *cfg.extra_world_args])
+        return self.start("world", [*world_args, *conn("world"), *cfg.extra_world_args])
+
+    def zenoh_args(self, role: str) -> list[str]:
+        """How the child of ``role`` reaches the router: endpoint, or its secure config."""
+        if self.secure is not None:
+            return [*self.secure.zenoh_args(role), "--prefix", self.cfg.prefix]
+        return ["--connect", self.endpoint, "--prefix", self.cfg.prefix]
+
+    def monitor_config(self) -> Any:
+        """The Zenoh config of the launcher's own progress display."""
+        from tools.zenoh_conf import make_config
+
+        if self.secure is not None:
+            return make_config(config_file=str(self.secure.client_config_path("monitor")))
+        return make_config(connect=[self.endpoint])
 
     def newly_dead(self) -> list[Child]:
         """Children other than the world that exited since the last call."""
@@ -197,8 +226,8 @@ class Launcher:
 class Progress:
     """Shows sim time and robots at goal, from the world's clock and events on Zenoh."""
 
-    def __init__(self, endpoint: str, prefix: str, duration: float, n_robots: int) -> None:
-        self.endpoint, self.prefix = endpoint, prefix
+    def __init__(self, conf: Any, prefix: str, duration: float, n_robots: int) -> None:
+        self.conf, self.prefix = conf, prefix
         self.duration, self.n = duration, n_robots
         self.sim_t = 0.0
         self.reached: set[str] = set()
@@ -215,7 +244,6 @@ class Progress:
 
         from schemas.codec import DecodeError, decode
         from schemas.messages import Clock, WorldEvent
-        from tools.zenoh_conf import make_config
 
         def on_clock(sample: zenoh.Sample) -> None:
             with contextlib.suppress(DecodeError):
@@ -227,7 +255,7 @@ class Progress:
                 if ev.kind == "goal_reached":
                     self.reached.add(ev.robot)
 
-        with zenoh.open(make_config(connect=[self.endpoint])) as session:
+        with zenoh.open(self.conf) as session:
             session.declare_subscriber(f"{self.prefix}/world/clock", on_clock)
             session.declare_subscriber(f"{self.prefix}/world/events", on_event)
             while not self._stop.wait(0.25):
@@ -290,7 +318,10 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
             world = launcher.start_all()
             if cfg.progress:
                 progress = Progress(
-                    launcher.endpoint, cfg.prefix, cfg.scenario.duration, len(cfg.scenario.robots)
+                    launcher.monitor_config(),
+                    cfg.prefix,
+                    cfg.scenario.duration,
+                    len(cfg.scenario.robots),
                 )
                 progress.start()
             failure = None
@@ -382,6 +413,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--respawn", action="store_true", help="start an agent again when its process dies"
     )
+    parser.add_argument(
+        "--secure",
+        action="store_true",
+        help="per-robot logins and a router ACL: each agent reaches only its own keys",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -399,6 +435,12 @@ def main(args: argparse.Namespace) -> int:
             )
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    if args.secure and args.connect:
+        print(
+            "error: --secure starts its own router with the run's ACL; drop --connect",
+            file=sys.stderr,
+        )
         return EXIT_ERROR
     stamp = time.strftime("%Y%m%d-%H%M%S")
     runs = Path(args.runs_dir)
@@ -419,6 +461,7 @@ def main(args: argparse.Namespace) -> int:
         view=args.view,
         view_port=args.port,
         respawn=args.respawn,
+        secure=args.secure,
     )
     code, summary = run_scenario(cfg)
     if summary is None:
