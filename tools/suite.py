@@ -629,6 +629,48 @@ def expected_cost(n_robots: int, duration: float) -> float:
     return 2.0 + 0.05 * n_robots * duration
 
 
+def start_router(*, attempts: int = 3, wait: float = 10.0) -> tuple[Any, str | None]:
+    """Start ``zencbf router`` on a free loopback port; return (process, endpoint).
+
+    Waits until the port accepts connections (a Zenoh client would otherwise wait
+    for it forever); tries another port when the router dies (someone took the
+    port first). Returns ``(None, None)`` and warns when no router came up.
+    """
+    import socket
+
+    from tools.run import free_port, zencbf_command
+
+    for _ in range(attempts):
+        port = free_port()
+        endpoint = f"tcp/127.0.0.1:{port}"
+        proc = subprocess.Popen(
+            zencbf_command("router", "--listen", endpoint),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+        deadline = time.monotonic() + wait
+        while proc.poll() is None and time.monotonic() < deadline:
+            with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.5):
+                return proc, endpoint
+            time.sleep(0.05)
+        stop_process(proc)
+    print("warning: no router for the observer; this run is not observed", file=sys.stderr)
+    return None, None
+
+
+def stop_process(proc: subprocess.Popen, *, grace: float = 3.0) -> None:
+    """SIGTERM ``proc``, SIGKILL it after ``grace`` s; wait for it."""
+    if proc.poll() is None:
+        proc.terminate()
+    try:
+        proc.wait(timeout=grace)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
 def execute(spec: RunSpec, *, observe: bool = True) -> dict:
     """Run ``spec`` through the real stack; return its result record (JSON-ready).
 
@@ -636,7 +678,7 @@ def execute(spec: RunSpec, *, observe: bool = True) -> dict:
     robot's poses and filter records (:class:`Observer`) for the metrics the
     world's summary lacks.
     """
-    from tools.run import RunConfig, free_port, run_scenario, zencbf_command
+    from tools.run import RunConfig, run_scenario
 
     scenario = family(spec.family).generate(spec.seed).with_overrides(variant=spec.variant)
     t0 = time.monotonic()
@@ -645,16 +687,12 @@ def execute(spec: RunSpec, *, observe: bool = True) -> dict:
     endpoint = None
     try:
         if observe:
-            endpoint = f"tcp/127.0.0.1:{free_port()}"
-            router = subprocess.Popen(
-                zencbf_command("router", "--listen", endpoint),
-                stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-                start_new_session=True,
-            )
+            router, endpoint = start_router()
+        if router is not None and endpoint is not None:
             observer = Observer(endpoint, prefix)
             observer.open()
+        else:
+            endpoint = None  # unobserved: the launcher starts its own router
         code, summary = run_scenario(
             RunConfig(
                 scenario=scenario, progress=False, record=None, endpoint=endpoint, prefix=prefix
@@ -664,12 +702,7 @@ def execute(spec: RunSpec, *, observe: bool = True) -> dict:
         if observer is not None:
             observer.close()
         if router is not None:
-            router.terminate()
-            try:
-                router.wait(timeout=3.0)
-            except subprocess.TimeoutExpired:
-                router.kill()
-                router.wait()
+            stop_process(router)
     series = observer.robots if observer is not None else {}
     robots = summary.get("robots", []) if summary else []
     outcomes = [robot_outcome(r, series.get(r["name"])) for r in robots]
