@@ -473,25 +473,34 @@ def overview_table(rows: Sequence[dict]) -> str:
 
 
 def machine() -> dict:
-    """Where the suite ran: CPU model, cores, OS, Python, git commit."""
+    """Where the suite ran: CPU model, cores, OS, Python, git commit, and the
+    uncommitted Python files under agents/, world/ and schemas/ (they change results)."""
     cpu = platform.processor() or ""
     with contextlib.suppress(OSError):
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
-    commit = None
+    commit, dirty = None, []
     with contextlib.suppress(OSError, subprocess.SubprocessError):
-        here = Path(__file__).resolve().parent
+        here = Path(__file__).resolve().parent.parent
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True
         ).stdout.strip()
+        status = subprocess.run(
+            ["git", "status", "--porcelain", "--", "agents", "world", "schemas"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+        ).stdout
+        dirty = [line[3:] for line in status.splitlines() if line[3:].endswith(".py")]
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
         "os": f"{platform.system()} {platform.release()}",
         "python": platform.python_version(),
         "commit": commit or None,
+        "uncommitted": dirty,
     }
 
 
@@ -502,7 +511,9 @@ def markdown_report(rows: Sequence[dict], meta: dict) -> str:
         "# zencbf suite",
         "",
         f"`{meta.get('command', 'zencbf suite')}` at {meta.get('started', '?')}, "
-        f"commit {m.get('commit') or '?'}; {m.get('cpu') or 'unknown CPU'}, "
+        f"commit {m.get('commit') or '?'}"
+        + (f" + uncommitted {', '.join(m['uncommitted'])}" if m.get("uncommitted") else "")
+        + f"; {m.get('cpu') or 'unknown CPU'}, "
         f"{m.get('cores', '?')} cores, {m.get('os', '')}, Python {m.get('python', '')}; "
         f"{meta.get('runs_done', 0)}/{meta.get('runs_total', 0)} runs in "
         f"{meta.get('wall_s', 0.0):.0f} s wall" + (" (partial)" if meta.get("partial") else ""),
