@@ -26,14 +26,15 @@ from tools.verify_steps import StepFile, StepFileError, load_step_file
 
 def time_steps(
     step_file: StepFile, *, variant: str = "ce-cbf-paper", qp_backend: str = "osqp", repeat: int = 3
-) -> tuple[np.ndarray, Counter]:
-    """Step times (us) of the steps with a return in range, and a count of QP solvers used."""
+) -> tuple[np.ndarray, list[str]]:
+    """Step times (us) of the steps with a return in range, and who answered each one's QP
+    (``StepRecord.qp_solver``: "osqp", "exact", "precheck")."""
     params = FilterParams.from_mapping({"variant": variant}, base=step_file.params)
     a = step_file.arrays
     pos, theta, ranges = a["pos"], a["theta"], a["ranges"]
     has_return = (ranges < step_file.max_range).any(axis=-1)
     times: list[float] = []
-    solvers: Counter = Counter()
+    solvers: list[str] = []
     for rep in range(repeat + 1):
         for r in range(step_file.robots):
             f = SafetyFilter(
@@ -48,7 +49,7 @@ def time_steps(
                 dt = time.perf_counter_ns() - t0
                 if rep and has_return[t, r]:
                     times.append(dt * 1e-3)
-                    solvers[rec.qp_solver] += 1
+                    solvers.append(rec.qp_solver)
     return np.asarray(times), solvers
 
 
@@ -86,7 +87,11 @@ def main(args: argparse.Namespace) -> int:
         "mean_us": float(times.mean()),
         "max_us": float(times.max()),
         "min_us": float(times.min()),
-        "qp_solver_counts": dict(solvers),
+        "qp_solver_counts": dict(Counter(solvers)),
+        # a step whose QP OSQP did not deliver pays for both solvers
+        "median_us_by_solver": {
+            k: float(np.median(times[[s == k for s in solvers]])) for k in sorted(set(solvers))
+        },
         "load_avg_1min": os.getloadavg()[0],  # other work on the machine inflates the times
     }
     if args.json:
@@ -101,7 +106,12 @@ def main(args: argparse.Namespace) -> int:
             f"mean {out['mean_us']:.1f} us  min {out['min_us']:.1f}  max {out['max_us']:.1f} us"
         )
         print(f"  load average {out['load_avg_1min']:.2f} (other processes inflate the times)")
+        counts = out["qp_solver_counts"]
         print(
-            "  answers by " + ", ".join(f"{k or 'none'}: {v}" for k, v in sorted(solvers.items()))
+            "  answers by "
+            + ", ".join(
+                f"{k or 'none'}: {counts[k]} (median {v:.1f} us)"
+                for k, v in out["median_us_by_solver"].items()
+            )
         )
     return 0
