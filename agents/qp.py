@@ -334,18 +334,13 @@ class CbfQp:
         solver = self._solver
         solver.update_data_mat(px, None, ax, None)
         solver.solve()
-        info = self._info
-        if info.status_val != _SOLVED or info.status_polish != 1:
-            status = info.status
-            if status == "solved":
-                status = "solved, polishing failed"
-            return QpResult(False, math.nan, math.nan, status, "osqp", info.iter, status)
         sol = self._solution
         ux, uy, _ = sol.x.tolist()
         y0, y1, y2, y3, _ = sol.y.tolist()
         # KKT certificate of (ux, uy) for the QP in u: rows a.u >= l (multiplier y <= 0),
         # box (y > 0 at the upper bound, y < 0 at the lower), and the u part of OSQP's
-        # P x + A^T y = 0 at s = 1: 2 (u - u_nom) + sum of y_i a_i = 0.
+        # P x + A^T y = 0 at s = 1: 2 (u - u_nom) + sum of y_i a_i = 0. It decides alone:
+        # only a polished answer can pass it, whatever OSQP's status says.
         b = self.bound
         tol = KKT_TOL
         s0 = gx * ux + gy * uy - cbf_rhs
@@ -368,8 +363,12 @@ class CbfQp:
             and abs(2.0 * (ux - unx) + gx * y0 + cx * y1 + y2) <= tol
             and abs(2.0 * (uy - uny) + gy * y0 + cy * y1 + y3) <= tol
         )
+        info = self._info
         if not certified:
-            status = "solved, KKT check failed"
+            status = info.status
+            if info.status_val == _SOLVED:
+                failed = "polishing failed" if info.status_polish != 1 else "KKT check failed"
+                status = f"{status}, {failed}"
             return QpResult(False, math.nan, math.nan, status, "osqp", info.iter, status)
         # polishing leaves rounding-level excursions past the box; clip them
         ux = min(max(ux, -b), b)
