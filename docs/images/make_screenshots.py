@@ -4,12 +4,14 @@
 
 Writes ``viewer-replay.png`` (a 16-robot swap replayed, paused at 14 s),
 ``viewer-corridor.png`` (the corridor scenario replayed, walls and rooms) and
-``viewer-live.png`` (``zencbf run swap8 --realtime --view`` while it runs). Every run
+``viewer-live.png`` (a live viewer on the router of ``zencbf run corridor --realtime``,
+a few seconds into the run). Every run
 is real: router, world, agents and recorder as separate processes.
 """
 
 from __future__ import annotations
 
+import re
 import signal
 import socket
 import subprocess
@@ -52,6 +54,49 @@ def _shoot(url: str, out: Path, *, wait_s: float = 5.0) -> None:
         time.sleep(0.5)
         page.save(out)
     print(f"wrote {out}")
+
+
+def _sim_time(page: HeadlessPage) -> float | None:
+    """The sim time the page shows ("sim time: 6.12 s"), or None before it shows one."""
+    text = page.evaluate("document.body ? document.body.innerText : ''") or ""
+    m = re.search(r"sim time:\s*([0-9.]+)\s*s", text)
+    return float(m.group(1)) if m else None
+
+
+def live_shot(out: Path, tmp_dir: Path, *, at_s: float = 12.0, timeout_s: float = 120.0) -> None:
+    """A live viewer on a router, then ``zencbf run corridor --realtime`` on that router; the
+    screenshot is taken when the page shows sim time ``at_s`` (a loaded machine runs late,
+    so no fixed delay would do)."""
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    port = _free_port()
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [subprocess.Popen(_cli("router", "--listen", endpoint), **quiet)]
+    try:
+        procs.append(
+            subprocess.Popen(
+                _cli("view", "--connect", endpoint, "--port", str(port), "--rate", "1"), **quiet
+            )
+        )
+        url = f"http://127.0.0.1:{port}"
+        _wait_http(url)
+        with HeadlessPage(url) as page:
+            deadline = time.monotonic() + timeout_s
+            while _sim_time(page) is None and time.monotonic() < deadline:
+                time.sleep(0.5)
+            run = _cli("run", "corridor", "--realtime", "--connect", endpoint, "--no-record")
+            run += ["--quiet", "--runs-dir", str(tmp_dir)]
+            procs.append(subprocess.Popen(run, **quiet))
+            while (_sim_time(page) or 0.0) < at_s and time.monotonic() < deadline:
+                time.sleep(0.2)
+            page.dismiss_notifications()
+            # viser moves labels and the heat image one render late; with one update a
+            # second, a second capture right after the first shows them caught up
+            page.screenshot()
+            page.save(out)
+        print(f"wrote {out}")
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -111,31 +156,7 @@ def main(out_dir: Path) -> None:
                 capture_output=True,
             )
             replay_shot(log, t, out_dir / name)
-        port = _free_port()
-        run = subprocess.Popen(
-            _cli(
-                "run",
-                "swap8",
-                "--realtime",
-                "--view",
-                "--port",
-                str(port),
-                "--no-record",
-                "--quiet",
-                "--duration",
-                "30",
-                "--runs-dir",
-                str(tmp_dir),
-            ),
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        try:
-            url = f"http://127.0.0.1:{port}"
-            _wait_http(url)
-            _shoot(url, out_dir / "viewer-live.png", wait_s=7.0)
-        finally:
-            _stop(run)
+        live_shot(out_dir / "viewer-live.png", tmp_dir)
 
 
 if __name__ == "__main__":

@@ -75,6 +75,12 @@ def _segments3(seg: np.ndarray, z: float) -> np.ndarray:
     return out
 
 
+def _pair(colors: np.ndarray) -> np.ndarray:
+    """Per-segment colours (S, 3) -> per-endpoint colours (S, 2, 3) uint8."""
+    colors = np.asarray(colors, dtype=np.uint8).reshape(-1, 3)
+    return np.repeat(colors[:, None, :], 2, axis=1)
+
+
 def disc_mesh(radius: float, *, n: int = 40) -> tuple[np.ndarray, np.ndarray]:
     """A flat disc facing +z: vertices (n+1, 3), faces (n, 3) (counter-clockwise)."""
     ang = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
@@ -147,6 +153,50 @@ def map_bounds(
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
+class Growable:
+    """One scene node drawing a varying number of items (points or line segments).
+
+    viser's browser client keeps a node's colour buffer at the size it was created with,
+    so a node whose item count grows loses its colours. So the arrays sent are padded
+    (with copies of the first item) to a capacity that only grows, and the node is
+    created again, bigger, when the items outgrow it.
+
+    ``make(items, colors)`` creates the node: items (cap, 3) points or (cap, 2, 3)
+    segments, colours (cap, 3) resp. (cap, 2, 3) uint8.
+    """
+
+    def __init__(self, make: Any) -> None:
+        self.make = make
+        self.handle: Any | None = None
+        self.capacity = 0
+
+    def set(self, items: np.ndarray | None, colors: np.ndarray | None) -> None:
+        """Show ``items`` in ``colors`` (same leading length); None or empty hides the node."""
+        if items is None or not len(items):
+            if self.handle is not None and self.handle.visible:
+                self.handle.visible = False
+            return
+        n = len(items)
+        colors = np.asarray(colors, dtype=np.uint8)
+        if n > self.capacity:
+            self.capacity = max(n, 2 * self.capacity, 16)
+            grow = True
+        else:
+            grow = False
+        pad = self.capacity - n
+        if pad:
+            items = np.concatenate((items, np.repeat(items[:1], pad, axis=0)))
+            colors = np.concatenate((colors, np.repeat(colors[:1], pad, axis=0)))
+        items = np.ascontiguousarray(items, dtype=np.float32)
+        if grow or self.handle is None:
+            self.handle = self.make(items, colors)
+            return
+        self.handle.points = items
+        self.handle.colors = colors
+        if not self.handle.visible:
+            self.handle.visible = True
+
+
 class SceneView:
     """The scene nodes of one viser server, updated from :class:`Snapshot` objects."""
 
@@ -157,55 +207,37 @@ class SceneView:
         self._map_key: str | None = None
         self._labels: dict[str, Any] = {}
         self._heat: Any | None = None
-        self._names: list[str] = []
         self.scene.set_up_direction("+z")
         self.scene.configure_default_lights(enabled=True)
         # no HDR environment: its software decode keeps the canvas faded for seconds
         self.scene.configure_environment_map(None)
         self.scene.add_light_ambient("/light", intensity=2.5)  # lit meshes show their colour
         self.scene.world_axes.visible = False
-        self._bodies = self.scene.add_point_cloud(
-            "/robots/bodies",
-            np.zeros((1, 3), np.float32),
-            np.zeros((1, 3), np.uint8),
-            point_size=robot_radius,  # viser draws a point of size s as a disc of radius s
-            point_shape="circle",
-            point_shading="flat",
-            precision="float32",
-            visible=False,
-        )
-        self._heading = self._segments("/robots/heading", (255, 255, 255))
-        self._trails = self._segments("/robots/trails", (0, 0, 0))
-        self._goal_links = self._segments("/robots/goal_links", (0, 0, 0))
-        self._goals = self.scene.add_point_cloud(
-            "/robots/goals",
-            np.zeros((1, 3), np.float32),
-            np.zeros((1, 3), np.uint8),
-            point_size=0.04,
-            point_shape="diamond",
-            point_shading="flat",
-            precision="float32",
-            visible=False,
-        )
-        self._scan = self.scene.add_point_cloud(
-            "/robots/lidar",
-            np.zeros((1, 3), np.float32),
-            np.zeros((1, 3), np.uint8),
-            point_size=0.008,
-            point_shape="square",
-            point_shading="flat",
-            precision="float32",
-            visible=False,
-        )
-        self._contacts = self._segments("/contacts", CONTACT_COLOR)
+        self._bodies = self._points("/robots/bodies", "circle", lambda: self.radius)
+        self._goals = self._points("/robots/goals", "diamond", lambda: 0.04)
+        self._scan = self._points("/robots/lidar", "square", lambda: 0.008)
+        self._heading = self._segments("/robots/heading", 0.012)
+        self._trails = self._segments("/robots/trails", 0.008)
+        self._goal_links = self._segments("/robots/goal_links", 0.003)
+        self._contacts = self._segments("/contacts", 0.015)
 
-    def _segments(self, name: str, color: tuple[int, int, int]) -> Any:
-        return self.scene.add_line_segments(
-            name,
-            np.zeros((1, 2, 3), np.float32),
-            np.array(color, dtype=np.uint8),
-            thickness=0.012,
-            visible=False,
+    def _points(self, name: str, shape: str, size: Any) -> Growable:
+        # viser draws a point of size s as a disc of radius s (not diameter)
+        return Growable(
+            lambda pts, cols: self.scene.add_point_cloud(
+                name,
+                pts,
+                cols,
+                point_size=size(),
+                point_shape=shape,
+                point_shading="flat",
+                precision="float32",
+            )
+        )
+
+    def _segments(self, name: str, thickness: float) -> Growable:
+        return Growable(
+            lambda seg, cols: self.scene.add_line_segments(name, seg, cols, thickness=thickness)
         )
 
     # ---- static ---------------------------------------------------------------------
@@ -213,8 +245,10 @@ class SceneView:
     def set_map(self, static_map: Any, *, starts: np.ndarray | None = None) -> tuple[float, ...]:
         """Draw the map's obstacles and a floor grid; return its bounds (see :func:`map_bounds`)."""
         if static_map is not None:
-            self.radius = float(static_map.robot_radius or self.radius)
-            self._bodies.point_size = self.radius
+            radius = float(static_map.robot_radius or self.radius)
+            if radius != self.radius:
+                self.radius = radius
+                self._bodies.capacity = 0  # made again, with the new size, on the next update
         bounds = map_bounds(static_map, starts)
         key = "" if static_map is None else static_map.scenario_toml
         if key == self._map_key:
@@ -275,12 +309,17 @@ class SceneView:
         if client is None:
             cam = self.server.initial_camera
             cam.up = (0.0, 1.0, 0.0)
-        else:
-            cam = client.camera
-            cam.up_direction = (0.0, 1.0, 0.0)
-        cam.fov = fov
-        cam.look_at = (cx, cy, 0.0)
+            cam.fov = fov
+            cam.look_at = (cx, cy, 0.0)
+            cam.position = (cx, cy - 1e-3 * height, height)
+            return
+        # a page already open: a client camera's position setter drags look_at along,
+        # so position first, then look_at, then the up direction
+        cam = client.camera
+        height = half_h / math.tan(cam.fov / 2)
         cam.position = (cx, cy - 1e-3 * height, height)
+        cam.look_at = (cx, cy, 0.0)
+        cam.up_direction = (0.0, 1.0, 0.0)
 
     # ---- dynamic --------------------------------------------------------------------
 
@@ -291,91 +330,50 @@ class SceneView:
         """
         index = {n: i for i, n in enumerate(order)}
         robots = snap.robots
-        if robots:
-            pos = _z([(r.x, r.y) for r in robots], Z_BODY)
-            self._bodies.points = pos
-            self._bodies.colors = np.array([STATE_COLORS[r.state] for r in robots], np.uint8)
-            self._bodies.visible = True
-            head = np.array(
-                [
-                    (
-                        r.x,
-                        r.y,
-                        r.x + self.radius * math.cos(r.yaw),
-                        r.y + self.radius * math.sin(r.yaw),
-                    )
-                    for r in robots
-                ]
-            )
-            self._set_segments(self._heading, _segments3(head, Z_HEADING), None)
-        else:
-            self._bodies.visible = False
-            self._heading.visible = False
-        segs, cols = [], []
-        for r in robots:
-            if len(r.trail) >= 2:
-                s = np.column_stack((r.trail[:-1], r.trail[1:]))
-                segs.append(s)
-                cols.append(np.tile(robot_color(index.get(r.name, 0)), (len(s), 1)))
-        self._set_segments(
-            self._trails,
-            _segments3(np.concatenate(segs), Z_TRAIL) if segs else None,
-            np.concatenate(cols) if cols else None,
-            thickness=0.008,
+        ident = [np.array(robot_color(index.get(r.name, 0)), np.uint8) for r in robots]
+        self._bodies.set(
+            _z([(r.x, r.y) for r in robots], Z_BODY) if robots else None,
+            np.array([STATE_COLORS[r.state] for r in robots], np.uint8).reshape(-1, 3),
         )
-        with_goal = [r for r in robots if r.goal is not None]
-        if with_goal:
-            self._goals.points = _z([r.goal for r in with_goal], Z_GOAL)
-            self._goals.colors = np.array(
-                [robot_color(index.get(r.name, 0)) for r in with_goal], np.uint8
-            )
-            self._goals.visible = True
-            links = np.array([(r.x, r.y, r.goal[0], r.goal[1]) for r in with_goal])
-            link_cols = np.array([robot_color(index.get(r.name, 0)) for r in with_goal])
-            self._set_segments(self._goal_links, _segments3(links, Z_TRAIL), link_cols, 0.003)
-        else:
-            self._goals.visible = False
-            self._goal_links.visible = False
+        xyt = np.array([(r.x, r.y, r.yaw) for r in robots], dtype=float).reshape(-1, 3)
+        tips = xyt[:, :2] + self.radius * np.column_stack((np.cos(xyt[:, 2]), np.sin(xyt[:, 2])))
+        head = np.column_stack((xyt[:, :2], tips))
+        self._heading.set(_segments3(head, Z_HEADING), _pair(np.full((len(robots), 3), 255)))
+        segs, cols = [], []
+        for r, col in zip(robots, ident, strict=True):
+            if len(r.trail) >= 2:
+                segs.append(np.column_stack((r.trail[:-1], r.trail[1:])))
+                cols.append(np.tile(col, (len(r.trail) - 1, 1)))
+        self._trails.set(
+            _segments3(np.concatenate(segs), Z_TRAIL) if segs else None,
+            _pair(np.concatenate(cols)) if cols else None,
+        )
+        goal = [(r, col) for r, col in zip(robots, ident, strict=True) if r.goal is not None]
+        gcols = np.array([col for _, col in goal], np.uint8).reshape(-1, 3)
+        self._goals.set(_z([r.goal for r, _ in goal], Z_GOAL) if goal else None, gcols)
+        links = np.array([(r.x, r.y, r.goal[0], r.goal[1]) for r, _ in goal]).reshape(-1, 4)
+        self._goal_links.set(_segments3(links, Z_TRAIL), _pair(gcols))
         pts, pcols = [], []
-        for r in robots:
+        for r, col in zip(robots, ident, strict=True):
             if len(r.returns):
                 pts.append(r.returns)
-                c = np.array(robot_color(index.get(r.name, 0))) * 0.7
-                pcols.append(np.tile(c.astype(np.uint8), (len(r.returns), 1)))
-        if pts:
-            self._scan.points = _z(np.concatenate(pts), Z_SCAN)
-            self._scan.colors = np.concatenate(pcols).astype(np.uint8)
-            self._scan.visible = True
-        else:
-            self._scan.visible = False
-        if len(snap.contacts):
-            d = 0.05
-            c = snap.contacts
-            x1 = np.column_stack((c[:, 0] - d, c[:, 1] - d, c[:, 0] + d, c[:, 1] + d))
-            x2 = np.column_stack((c[:, 0] - d, c[:, 1] + d, c[:, 0] + d, c[:, 1] - d))
-            self._set_segments(
-                self._contacts, _segments3(np.concatenate((x1, x2)), Z_CONTACT), None, 0.015
+                pcols.append(np.tile((col * 0.7).astype(np.uint8), (len(r.returns), 1)))
+        self._scan.set(
+            _z(np.concatenate(pts), Z_SCAN) if pts else None,
+            np.concatenate(pcols) if pcols else None,
+        )
+        cx = snap.contacts
+        d = 0.05
+        crosses = np.concatenate(
+            (
+                np.column_stack((cx[:, 0] - d, cx[:, 1] - d, cx[:, 0] + d, cx[:, 1] + d)),
+                np.column_stack((cx[:, 0] - d, cx[:, 1] + d, cx[:, 0] + d, cx[:, 1] - d)),
             )
-        else:
-            self._contacts.visible = False
+        )
+        self._contacts.set(
+            _segments3(crosses, Z_CONTACT), _pair(np.tile(CONTACT_COLOR, (len(crosses), 1)))
+        )
         self._update_labels(robots)
-
-    def _set_segments(
-        self,
-        handle: Any,
-        seg3: np.ndarray | None,
-        colors: np.ndarray | None,
-        thickness: float | None = None,
-    ) -> None:
-        if seg3 is None or not len(seg3):
-            handle.visible = False
-            return
-        handle.points = seg3
-        if colors is not None:
-            handle.colors = np.repeat(np.asarray(colors, np.uint8)[:, None, :], 2, axis=1)
-        if thickness is not None and handle.thickness != thickness:
-            handle.thickness = thickness
-        handle.visible = True
 
     def _update_labels(self, robots: list[Any]) -> None:
         for r in robots:
