@@ -4,10 +4,10 @@ Builds a synthetic run (N robots on circles, 360-ray scans, filter records with 
 points, at 50 Hz for ``--seconds``), serves it on a viser server on a free loopback
 port (no browser attached) and times, in milliseconds:
 
-* ``frame``: one scene update while playing (robots, trails, LiDAR returns, goals,
-  labels), what happens ``--rate`` times a second;
-* ``slow``: the parts refreshed 4 times a second (status table, three plots, the GP
-  heat map of the selected robot);
+* ``frame``: one scene update while playing (robots, LiDAR returns, goals, labels),
+  what happens ``--rate`` times a second;
+* ``slow``: the parts refreshed 4 times a second (status table, trails, three plots,
+  the GP heat map of the selected robot);
 * ``drain``: the live source decoding one latest pose, scan and filter record per
   robot (what the live view does 20 times a second).
 
@@ -102,7 +102,7 @@ def main(args: argparse.Namespace) -> int:
         port = s.getsockname()[1]
     server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
     try:
-        viewer = Viewer(server, state, title="bench", start_time=1.0)
+        viewer = Viewer(server, state, title="bench", start_time=1.0, draw_without_clients=True)
         viewer.step()
         c = viewer.panel.peek()
         frame, slow = [], []
@@ -117,6 +117,7 @@ def main(args: argparse.Namespace) -> int:
             snap = state.snapshot(viewer.t)
             t0 = time.perf_counter()
             viewer.panel.show_status(snap)
+            viewer.scene.update_trails(snap, order=state.robot_names())
             viewer._slow(snap, c)
             slow.append((time.perf_counter() - t0) * 1e3)
     finally:

@@ -52,6 +52,8 @@ class Viewer:
 
     ``live``: a :class:`tools.viewer.live_source.LiveSource` for a live run (goal
     clicks go through it), None for a replay of ``state`` over ``state.time_span()``.
+    While no page is open nothing is drawn (``draw_without_clients`` draws anyway, for
+    the benchmark).
     """
 
     def __init__(
@@ -65,11 +67,13 @@ class Viewer:
         paused: bool = False,
         speed: float = 1.0,
         rate_hz: float = 15.0,
+        draw_without_clients: bool = False,
     ) -> None:
         self.server = server
         self.state = state
         self.live = live
         self.rate_hz = rate_hz
+        self.draw_without_clients = draw_without_clients
         self.stats = FrameStats()
         self.scene = SceneView(server)
         span = None if live is not None else state.time_span()
@@ -131,6 +135,9 @@ class Viewer:
                 self.t = min(self.t + wall_dt * c.speed, t1)
             self.t = min(max(self.t, t0), t1)
             note = "(replay)" if c.playing else "(paused)"
+        if not self.draw_without_clients and not self.server.get_clients():
+            self._last_key = None  # nobody looks: send nothing, redraw all once a page opens
+            return
         key = (self.t, note, c.selected, c.heat, len(self.state.events), len(self.state.robots))
         if key != self._last_key:
             self._last_key = key
@@ -146,6 +153,7 @@ class Viewer:
             self._chosen = chosen
             self._slow_stale = False
             self.panel.show_status(self._snap)
+            self.scene.update_trails(self._snap, order=self.state.robot_names())
             self._slow(self._snap, c)
 
     def _slow(self, snap: Any, c: Any) -> None:

@@ -27,7 +27,8 @@ EVERY: frozenset[str] = frozenset({"events", "goal", "map"})
 
 
 class LiveSource:
-    """Subscribes to ``<prefix>/**`` on ``session`` and keeps :attr:`state` current.
+    """Subscribes to the shown keys under ``prefix`` on ``session`` and keeps :attr:`state`
+    current.
 
     Use as a context manager, or call :meth:`start` and :meth:`close`.
     """
@@ -42,7 +43,7 @@ class LiveSource:
         self._filed = threading.Lock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="viewer-decode", daemon=True)
-        self._sub: Any | None = None
+        self._subs: list[Any] = []
         self._goal_pubs: dict[str, SeqPublisher] = {}
         self.received = 0
         self.decoded = 0
@@ -75,8 +76,15 @@ class LiveSource:
                 else:
                     self._queued.append(item)
 
-        self._sub = self.session.declare_subscriber(keys.everything_key(self.prefix), on_sample)
+        # only the keys shown: cmd_vel and tf would cost callbacks for nothing
+        self._subs = [self.session.declare_subscriber(key, on_sample) for key in self.key_exprs()]
         self._thread.start()
+
+    def key_exprs(self) -> list[str]:
+        """The key expressions subscribed to: the robot topics and world topics shown."""
+        robot = [keys.all_robots_key(self.prefix, t) for t in ("pose", "scan", "filter", "goal")]
+        world = [keys.world_key(self.prefix, t) for t in ("clock", "map", "events")]
+        return robot + world
 
     def _run(self) -> None:
         period = 1.0 / self.rate_hz
@@ -120,9 +128,9 @@ class LiveSource:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
-        if self._sub is not None:
-            self._sub.undeclare()
-            self._sub = None
+        for sub in self._subs:
+            sub.undeclare()
+        self._subs.clear()
         for pub in self._goal_pubs.values():
             pub.undeclare()
         self._goal_pubs.clear()

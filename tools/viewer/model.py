@@ -42,7 +42,7 @@ SPEED_WINDOW_S = 0.5
 #: trail length shown (s)
 TRAIL_S = 30.0
 #: at most this many points per trail
-TRAIL_POINTS = 300
+TRAIL_POINTS = 150
 
 _FILTER_COLUMNS = ("k_cir", "k_sts", "hold", "h", "u", "u_nom", "state")
 

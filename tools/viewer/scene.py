@@ -324,7 +324,8 @@ class SceneView:
     # ---- dynamic --------------------------------------------------------------------
 
     def update(self, snap: Snapshot, *, order: list[str]) -> None:
-        """Redraw robots, trails, goals, LiDAR returns and contacts from ``snap``.
+        """Redraw robots, goals, LiDAR returns and contacts from ``snap`` (trails: see
+        :meth:`update_trails`).
 
         ``order``: every robot name, fixing each one's identity colour.
         """
@@ -339,15 +340,6 @@ class SceneView:
         tips = xyt[:, :2] + self.radius * np.column_stack((np.cos(xyt[:, 2]), np.sin(xyt[:, 2])))
         head = np.column_stack((xyt[:, :2], tips))
         self._heading.set(_segments3(head, Z_HEADING), _pair(np.full((len(robots), 3), 255)))
-        segs, cols = [], []
-        for r, col in zip(robots, ident, strict=True):
-            if len(r.trail) >= 2:
-                segs.append(np.column_stack((r.trail[:-1], r.trail[1:])))
-                cols.append(np.tile(col, (len(r.trail) - 1, 1)))
-        self._trails.set(
-            _segments3(np.concatenate(segs), Z_TRAIL) if segs else None,
-            _pair(np.concatenate(cols)) if cols else None,
-        )
         goal = [(r, col) for r, col in zip(robots, ident, strict=True) if r.goal is not None]
         gcols = np.array([col for _, col in goal], np.uint8).reshape(-1, 3)
         self._goals.set(_z([r.goal for r, _ in goal], Z_GOAL) if goal else None, gcols)
@@ -374,6 +366,20 @@ class SceneView:
             _segments3(crosses, Z_CONTACT), _pair(np.tile(CONTACT_COLOR, (len(crosses), 1)))
         )
         self._update_labels(robots)
+
+    def update_trails(self, snap: Snapshot, *, order: list[str]) -> None:
+        """Redraw the trails (the bulk of the data; refreshed at the panel's slower rate)."""
+        index = {n: i for i, n in enumerate(order)}
+        segs, cols = [], []
+        for r in snap.robots:
+            if len(r.trail) >= 2:
+                segs.append(np.column_stack((r.trail[:-1], r.trail[1:])))
+                col = np.array(robot_color(index.get(r.name, 0)), np.uint8)
+                cols.append(np.tile(col, (len(r.trail) - 1, 1)))
+        self._trails.set(
+            _segments3(np.concatenate(segs), Z_TRAIL) if segs else None,
+            _pair(np.concatenate(cols)) if cols else None,
+        )
 
     def _update_labels(self, robots: list[Any]) -> None:
         for r in robots:
