@@ -54,10 +54,9 @@ import osqp.ext_builtin as _osqp
 
 #: Minimum slack (m/s) a row must be able to reach within the input box to count as feasible.
 FEASIBILITY_TOL = 1e-6
-#: Largest constraint violation (m/s) accepted from the solver.
-CONSTRAINT_TOL = 1e-9
-#: Largest KKT residual accepted from OSQP: stationarity (m/s), wrong-signed
-#: multipliers and complementarity products (multiplier times slack).
+#: Tolerance (m/s) of the KKT certificate of an OSQP answer, rows normalised to unit
+#: normals: constraint violation, wrong-signed multiplier, multiplier of an inactive
+#: row, stationarity residual.
 KKT_TOL = 1e-9
 
 _INF = float(_osqp.OSQP_INFTY)
@@ -337,29 +336,38 @@ class CbfQp:
         sol = self._solution
         ux, uy, _ = sol.x.tolist()
         y0, y1, y2, y3, _ = sol.y.tolist()
-        # KKT certificate of (ux, uy) for the QP in u: rows a.u >= l (multiplier y <= 0),
-        # box (y > 0 at the upper bound, y < 0 at the lower), and the u part of OSQP's
-        # P x + A^T y = 0 at s = 1: 2 (u - u_nom) + sum of y_i a_i = 0. It decides alone:
-        # only a polished answer can pass it, whatever OSQP's status says.
+        # KKT certificate of (ux, uy) for the QP in u, with every row normalised to a
+        # unit normal so that slacks and multipliers are in m/s: each row is met (slack
+        # >= -tol), has a multiplier of the right sign, and is active or has no
+        # multiplier (complementarity, row by row, so a tiny gradient cannot hide an
+        # error); stationarity 2 (u - u_nom) = sum of multiplier * normal. OSQP's y is
+        # the multiplier of the unnormalised row, negative at a lower bound, positive at
+        # an upper one (P x + A^T y = 0). Only a polished answer can pass this, whatever
+        # OSQP's status says, so it alone decides.
         b = self.bound
         tol = KKT_TOL
-        s0 = gx * ux + gy * uy - cbf_rhs
-        s1 = cx * ux + cy * uy - k_sts if cir is not None else 1.0
-        fx = b - abs(ux)
-        fy = b - abs(uy)
+        ng = math.hypot(gx, gy)
+        if ng > 0.0:
+            slack0 = (gx * ux + gy * uy - cbf_rhs) / ng
+            lam0 = -y0 * ng
+        else:  # no CBF row to speak of (the precheck made sure 0 >= c - h)
+            slack0, lam0 = 1.0, 0.0
+        if cir is not None:
+            slack1 = cx * ux + cy * uy - k_sts  # u_cir is a unit vector
+            lam1 = -y1
+        else:
+            slack1, lam1 = 1.0, 0.0
         certified = (
-            s0 >= -CONSTRAINT_TOL
-            and s1 >= -CONSTRAINT_TOL
-            and fx >= -CONSTRAINT_TOL
-            and fy >= -CONSTRAINT_TOL
-            and y0 <= tol
-            and y1 <= tol
-            and y2 * ux >= -tol
-            and y3 * uy >= -tol
-            and -tol <= y0 * s0 <= tol
-            and -tol <= y1 * s1 <= tol
-            and abs(y2) * fx <= tol
-            and abs(y3) * fy <= tol
+            slack0 >= -tol
+            and slack1 >= -tol
+            and lam0 >= -tol
+            and lam1 >= -tol
+            and (slack0 <= tol or lam0 <= tol)
+            and (slack1 <= tol or lam1 <= tol)
+            and abs(ux) <= b + tol
+            and abs(uy) <= b + tol
+            and (-tol <= y2 <= tol or (y2 > 0.0 and ux >= b - tol) or (y2 < 0.0 and ux <= tol - b))
+            and (-tol <= y3 <= tol or (y3 > 0.0 and uy >= b - tol) or (y3 < 0.0 and uy <= tol - b))
             and abs(2.0 * (ux - unx) + gx * y0 + cx * y1 + y2) <= tol
             and abs(2.0 * (uy - uny) + gy * y0 + cy * y1 + y3) <= tol
         )

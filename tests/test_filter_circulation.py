@@ -3,7 +3,7 @@
 import math
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents.circulation import (
@@ -20,6 +20,7 @@ P = FilterParams()
 vec = st.floats(-10.0, 10.0)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(vec, vec, vec, vec, st.floats(-5.0, 5.0))
 def test_k_cir_stays_in_minus_one_to_one(ux, uy, gx, gy, h):
     k = circulation_coefficient(ux, uy, gx, gy, h, a=P.a, h_c0=P.h_c0, b=P.b)
@@ -51,6 +52,7 @@ def test_k_sts_maps_minus_one_to_minus_u_m_and_one_to_k_abs():
     assert status_bound(1.0, k_abs=0.14, speed_limit=0.28) == pytest.approx(0.14)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(vec, vec)
 def test_u_cir_is_grad_h_turned_a_quarter_left(gx, gy):
     cx, cy = circulation_direction(gx, gy)

@@ -30,6 +30,7 @@ def no_ties(points, d_min):
     return not np.any(np.abs(d - d_min) < 1e-12)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(point_sets)
 def test_thinning_equals_the_greedy_scan_in_order(points):
     assume(no_ties(points, 0.05))
@@ -71,7 +72,7 @@ def test_gradient_points_away_from_the_obstacle():
     assert gx > 0.0 and abs(gy) < 1e-12
 
 
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)
 @given(
     arrays(np.float64, st.tuples(st.integers(1, 20), st.just(2)), elements=st.floats(-0.4, 0.4)),
     st.floats(-0.3, 0.3),
@@ -96,7 +97,7 @@ def test_evaluate_matches_the_fitted_object():
     )
 
 
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)
 @given(
     arrays(np.float64, st.tuples(st.integers(1, 80), st.just(2)), elements=st.floats(-0.5, 0.5)),
     st.floats(-0.1, 0.1),
@@ -123,3 +124,32 @@ def test_fused_path_is_unaffected_by_earlier_calls():
     fused(b, (b**2).sum(axis=1), 0.1, 0.1)
     again = fused(a, (a**2).sum(axis=1), 0.0, 0.0)
     assert (again.h, again.grad) == (first.h, first.grad)
+
+
+def test_fused_path_keeps_every_distinct_point_with_d_min_zero():
+    fused = gp.LidarSafety(360, min_distance=0.0, length_scale=ELL)
+    p = np.random.default_rng(2).uniform(-0.5, 0.5, (70, 2))
+    assert fused(p, (p**2).sum(axis=1), 0.0, 0.0).kept.tolist() == list(range(70))
+
+
+def test_fused_path_ends_even_with_squared_norms_that_do_not_match_the_points():
+    # every point still drops itself, so thinning cannot loop forever on bad input
+    fused = gp.LidarSafety(360, min_distance=0.05, length_scale=ELL)
+    p = np.array([[0.2, 0.0], [0.3, 0.0], [0.4, 0.0]])
+    res = fused(p, np.full(3, 100.0), 0.0, 0.0)
+    assert 1 <= len(res.kept) <= 3
+
+
+def test_ray_returns_give_the_same_gp_as_the_points_they_stand_for():
+    rng = np.random.default_rng(3)
+    angles = np.sort(rng.choice(360, 90, replace=False)) * (np.pi / 180.0)
+    ranges = rng.uniform(0.1, 0.5, 90)
+    directions = np.exp(1j * angles)
+    points = np.stack([ranges * np.cos(angles), ranges * np.sin(angles)], axis=1)
+    fused = gp.LidarSafety(360, min_distance=0.05, length_scale=ELL)
+    a = fused.from_rays(directions, ranges, 0.05, -0.02)
+    b = fused(points, ranges**2, 0.05, -0.02)
+    assert a.kept.tolist() == b.kept.tolist()
+    assert a.h == pytest.approx(b.h, abs=1e-12)
+    assert a.grad == pytest.approx(b.grad, abs=1e-10)
+    assert a.beta == pytest.approx(b.beta, abs=1e-9)

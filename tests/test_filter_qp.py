@@ -76,6 +76,15 @@ def test_answers_osqp_delivers_itself_are_exact_to_rounding(qps, problem, with_c
         assert abs(a.ux - b.ux) <= 1e-8 and abs(a.uy - b.uy) <= 1e-8
 
 
+def test_a_tiny_gradient_does_not_let_an_inexact_osqp_answer_through(qps):
+    # found by hypothesis: grad.u >= 0 with |grad| ~ 0.008; OSQP's u_y = 1.6e-8 violated
+    # it by only 1.2e-10 before the certificate normalised its rows
+    problem = ((0.0, 0.015625), (0.0, -0.0078125), 0.0, None, 0.0)
+    a, b = (qp.solve(*problem) for qp in qps)
+    assert (b.ux, b.uy) == (0.0, 0.0)
+    assert abs(a.ux) <= 1e-12 and abs(a.uy) <= 1e-12
+
+
 def test_osqp_solves_a_well_posed_problem_itself():
     res = CbfQp(bound=B).solve((0.15, 0.05), (1.0, 0.2), 0.05, (-0.2, 1.0), -0.1)
     assert (res.feasible, res.solver, res.osqp_status) == (True, "osqp", "solved")

@@ -2,7 +2,7 @@
 
 import math
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents.nominal import nominal_input
@@ -13,6 +13,7 @@ angles = st.floats(-10.0, 10.0)
 lengths = st.floats(0.01, 1.0)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(speeds, speeds, angles, lengths)
 def test_si_to_unicycle_round_trips(ux, uy, theta, ell):
     v, omega = si_to_unicycle(ux, uy, theta, ell)
@@ -21,6 +22,7 @@ def test_si_to_unicycle_round_trips(ux, uy, theta, ell):
     assert math.isclose(by, uy, abs_tol=1e-12)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(speeds, speeds, angles, lengths)
 def test_unicycle_to_si_round_trips(v, omega, theta, ell):
     ux, uy = unicycle_to_si(v, omega, theta, ell)
@@ -49,6 +51,7 @@ def test_nominal_is_proportional_below_the_limit():
     assert nominal_input(0.0, 0.0, 0.1, -0.05, p_gain=1.0, speed_limit=0.3) == (0.1, -0.05)
 
 
+@settings(deadline=None)  # no timing assertions: a loaded machine is slow
 @given(st.floats(-5, 5), st.floats(-5, 5))
 def test_nominal_never_exceeds_the_speed_limit(gx, gy):
     ux, uy = nominal_input(0.0, 0.0, gx, gy, p_gain=1.0, speed_limit=0.2828)
