@@ -191,23 +191,35 @@ class Viewer:
     # ---- input ------------------------------------------------------------------------
 
     def _on_click(self, event: Any) -> None:
-        ox, oy, oz = event.ray_origin
-        dx, dy, dz = event.ray_direction
-        if abs(dz) < 1e-9:
-            return
+        self.click_floor(event.ray_origin, event.ray_direction)
+
+    def click_floor(
+        self, origin: tuple[float, float, float], direction: tuple[float, float, float]
+    ) -> str:
+        """A click along the ray ``origin + s * direction`` (m, world frame).
+
+        On a robot (within 1.5 radii of where the ray meets the floor z = 0) it selects
+        that robot; elsewhere, live and with "click sets goal" on, it sends the selected
+        robot's goal there. Returns what it did: ``"select NAME"``, ``"goal NAME"`` or
+        ``""`` (a ray that misses the floor, or a replay).
+        """
+        ox, oy, oz = origin
+        dx, dy, dz = direction
+        if abs(dz) < 1e-9 or -oz / dz <= 0:
+            return ""
         s = -oz / dz
-        if s <= 0:
-            return
         x, y = ox + s * dx, oy + s * dy
         snap = self.state.snapshot(self.t)
         hit = [r for r in snap.robots if math.hypot(r.x - x, r.y - y) <= 1.5 * self.scene.radius]
         if hit:
-            name = hit[0].name
+            name = min(hit, key=lambda r: math.hypot(r.x - x, r.y - y)).name
             with self.panel.lock:
                 self.panel.controls.selected = name
             self.panel.robot.value = name
-            return
+            return f"select {name}"
         c = self.panel.peek()
         if self.live is not None and c.click_goal and c.selected:
             self.live.publish_goal(c.selected, x, y)
             self.goals_sent += 1
+            return f"goal {c.selected}"
+        return ""
