@@ -110,7 +110,10 @@ def main(args: argparse.Namespace) -> int:
     server = _serve(args)
     conf = config_from_args(args)
     endpoints = ", ".join(args.connect or ["tcp/127.0.0.1:7447"])
+    print(f"viewer: connecting to {endpoints} (waits until a router answers)", file=sys.stderr)
+    waiting = server.gui.add_markdown(f"waiting for a Zenoh router at `{endpoints}` ...")
     with zenoh.open(conf) as session, LiveSource(session, args.prefix) as live:
+        waiting.remove()
         viewer = Viewer(
             server,
             live.state,
