@@ -44,7 +44,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _serve(args: argparse.Namespace) -> Any:
+    import logging
+
     import viser
+
+    # a browser that opens a connection and drops it unused (preconnect) is not an error
+    logging.getLogger("websockets.server").setLevel(logging.CRITICAL)
 
     server = viser.ViserServer(host=args.host, port=args.port, label="zencbf", verbose=False)
     url = f"http://{server.get_host()}:{server.get_port()}"
