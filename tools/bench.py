@@ -16,6 +16,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "codec": ("tools.bench_codec", "encode/decode time of the wire messages"),
     "record": ("tools.bench_record", "recorder throughput in messages per second"),
     "run": ("tools.bench_run", "wall time and latency of a whole distributed run"),
+    "view": ("tools.bench_view", "viewer update cost for N robots"),
     "all": ("tools.bench_all", "every headline number in one table"),
 }
 

@@ -82,6 +82,8 @@ class RunConfig:
     view_port: int = 8080
     respawn: bool = False
     secure: bool = False
+    view_wait: bool = True
+    on_summary: Any = None
 
 
 class Launcher:
@@ -96,6 +98,7 @@ class Launcher:
         self.scenario_file = workdir / f"{cfg.scenario.name}.toml"
         self.scenario_file.write_text(cfg.scenario.source_text)
         self.summary_file = workdir / "summary.json"
+        self.viewer_url_file = workdir / "viewer.url"
         self.secure = None
         if cfg.secure:
             from tools.secure import SecureRun
@@ -157,6 +160,7 @@ class Launcher:
             self.start("recorder", [*rec_args, "--quiet", *conn("recorder")], essential=False)
         if cfg.view:
             view_args = ["view", *conn("viewer"), "--port", str(cfg.view_port)]
+            view_args += ["--url-file", str(self.viewer_url_file)]
             self.start("viewer", view_args, essential=False)
         for r in cfg.scenario.robots:
             extra = cfg.extra_agent_args.get(r.name, [])
@@ -192,10 +196,11 @@ class Launcher:
                 dead.append(c)
         return dead
 
-    def stop_all(self, *, grace: float = 3.0) -> None:
-        """SIGTERM every child still running (recorder last), then SIGKILL stragglers."""
-        order = [c for c in self.children if c.name != "recorder"]
-        order += [c for c in self.children if c.name == "recorder"]
+    def stop_all(self, *, grace: float = 3.0, keep: tuple[str, ...] = ()) -> None:
+        """SIGTERM every child still running but ``keep`` (recorder last), then SIGKILL."""
+        stopping = [c for c in self.children if c.name not in keep]
+        order = [c for c in stopping if c.name != "recorder"]
+        order += [c for c in stopping if c.name == "recorder"]
         for c in order:
             if c.proc.poll() is None:
                 with contextlib.suppress(ProcessLookupError):
@@ -204,7 +209,7 @@ class Launcher:
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     c.proc.wait(timeout=grace)
         deadline = time.monotonic() + grace
-        for c in self.children:
+        for c in stopping:
             left = max(0.0, deadline - time.monotonic())
             try:
                 c.proc.wait(timeout=left)
@@ -314,6 +319,8 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
     with tempfile.TemporaryDirectory(prefix="zencbf-run-") as tmp:
         launcher = Launcher(cfg, Path(tmp))
         progress = None
+        failure: str | None = "did not start"
+        viewer_url = None
         try:
             world = launcher.start_all()
             if cfg.progress:
@@ -347,6 +354,9 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
                         print(f"warning: {what}; the run goes on", file=sys.stderr)
                 if failure is not None:
                     break
+                if cfg.view and viewer_url is None and launcher.viewer_url_file.exists():
+                    viewer_url = launcher.viewer_url_file.read_text().strip()
+                    print(f"viewer: {viewer_url}", file=sys.stderr, flush=True)
                 time.sleep(0.05)
             if failure is None and world.proc.returncode != 0:
                 failure = f"world exited with status {world.proc.returncode}"
@@ -354,21 +364,46 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
             if progress is not None:
                 progress.stop()
                 progress.show(final=True)
-            launcher.stop_all()
+            launcher.stop_all(keep=("viewer",) if cfg.view and failure is None else ())
             launcher.close()
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, prev_term)
-        if failure is not None:
-            print(f"error: {failure}; the run stopped. Log: {launcher.log_path}", file=sys.stderr)
-            tail = launcher.log_tail()
-            if tail:
-                print(tail, file=sys.stderr)
-            return (130 if failure == "interrupted" else EXIT_ERROR), None
-        try:
-            summary = json.loads(launcher.summary_file.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            print(f"error: the world wrote no summary ({exc})", file=sys.stderr)
-            return EXIT_ERROR, None
+        code, summary = _outcome(cfg, launcher, failure, failures, t0)
+        if cfg.on_summary is not None and summary is not None:
+            cfg.on_summary(summary)
+        if cfg.view and failure is None:
+            _keep_viewer(launcher, viewer_url, wait=cfg.view_wait)
+        return code, summary
+
+
+def _keep_viewer(launcher: Launcher, url: str | None, *, wait: bool) -> None:
+    """After the run: leave the viewer up until Ctrl-C (when ``wait``), then stop it."""
+    viewer = next((c for c in launcher.children if c.name == "viewer"), None)
+    if viewer is None:
+        return
+    if wait and viewer.proc.poll() is None:
+        where = url or "its URL (see the log)"
+        print(f"the viewer stays at {where}; Ctrl-C to stop it", file=sys.stderr, flush=True)
+        with contextlib.suppress(KeyboardInterrupt):
+            viewer.proc.wait()
+    launcher.stop_all()
+
+
+def _outcome(
+    cfg: RunConfig, launcher: Launcher, failure: str | None, failures: list[dict], t0: float
+) -> tuple[int, dict | None]:
+    """Exit code and summary of a finished run."""
+    if failure is not None:
+        print(f"error: {failure}; the run stopped. Log: {launcher.log_path}", file=sys.stderr)
+        tail = launcher.log_tail()
+        if tail:
+            print(tail, file=sys.stderr)
+        return (130 if failure == "interrupted" else EXIT_ERROR), None
+    try:
+        summary = json.loads(launcher.summary_file.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        print(f"error: the world wrote no summary ({exc})", file=sys.stderr)
+        return EXIT_ERROR, None
     summary["world_wall_s"] = summary.get("wall_s")
     summary["wall_s"] = time.monotonic() - t0
     summary["record"] = str(cfg.record) if cfg.record else None
@@ -404,6 +439,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--view", action="store_true", help="serve the browser viewer during the run"
     )
     parser.add_argument("--port", type=int, default=8080, help="viewer port with --view (8080)")
+    parser.add_argument(
+        "--no-view-wait",
+        action="store_true",
+        help="with --view, stop the viewer with the run (it stays until Ctrl-C on a terminal)",
+    )
     parser.add_argument(
         "--connect",
         metavar="ENDPOINT",
@@ -462,14 +502,17 @@ def main(args: argparse.Namespace) -> int:
         view_port=args.port,
         respawn=args.respawn,
         secure=args.secure,
+        view_wait=args.view and not args.no_view_wait and sys.stdin.isatty(),
     )
-    code, summary = run_scenario(cfg)
-    if summary is None:
-        return code
-    print(format_table(summary))
-    if summary.get("record"):
-        print(f"recording: {summary['record']}")
-    print(f"log: {summary['log']}")
-    if args.summary:
-        Path(args.summary).write_text(json.dumps(summary, indent=2))
+
+    def report(summary: dict) -> None:
+        print(format_table(summary))
+        if summary.get("record"):
+            print(f"recording: {summary['record']}")
+        print(f"log: {summary['log']}", flush=True)
+        if args.summary:
+            Path(args.summary).write_text(json.dumps(summary, indent=2))
+
+    cfg.on_summary = report
+    code, _ = run_scenario(cfg)
     return code

@@ -1,0 +1,66 @@
+"""``zencbf run --view``: the viewer serves during the run and, on a terminal, after it."""
+
+from __future__ import annotations
+
+import os
+import pty
+import select
+import signal
+import sys
+import time
+
+import pytest
+
+from tests.test_stack_processes import _processes_mentioning
+from tools.run import free_port
+
+pytestmark = pytest.mark.stack
+
+
+def test_viewer_stays_after_the_run_until_ctrl_c(tmp_path):
+    port = str(free_port())
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: zencbf run on a terminal
+        os.execv(
+            sys.executable,
+            [
+                sys.executable,
+                "-m",
+                "tools.cli",
+                "run",
+                "headon2",
+                "--view",
+                "--port",
+                port,
+                "--no-record",
+                "--quiet",
+                "--runs-dir",
+                str(tmp_path),
+            ],
+        )
+    out, deadline, interrupted = b"", time.monotonic() + 120, False
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([fd], [], [], 0.2)
+            if ready:
+                try:
+                    chunk = os.read(fd, 4096)
+                except OSError:
+                    break
+                if not chunk:
+                    break
+                out += chunk
+            if not interrupted and b"Ctrl-C to stop it" in out:
+                time.sleep(0.5)
+                assert _processes_mentioning(f"--port {port}"), "no viewer after the run"
+                os.kill(pid, signal.SIGINT)
+                interrupted = True
+    finally:
+        _, status = os.waitpid(pid, 0)
+    text = out.decode(errors="replace")
+    assert interrupted, text
+    assert "headon2: success" in text
+    assert f"viewer: http://127.0.0.1:{port}" in text or f"127.0.0.1:{port}" in text
+    assert os.waitstatus_to_exitcode(status) == 0
+    time.sleep(0.5)
+    assert _processes_mentioning(f"--port {port}") == []
