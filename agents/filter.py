@@ -43,6 +43,7 @@ from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.qp import CbfQp
 from agents.scan import RayTable, read_scan
+from agents.scan_filter import median_filter_scan
 from agents.unicycle import si_to_unicycle
 
 
@@ -137,6 +138,7 @@ class SafetyFilter:
             robot_radius=params.robot_radius,
         )
         self._b = params.b
+        self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self.reset()
 
@@ -215,6 +217,13 @@ class SafetyFilter:
         if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
             return self._refuse("bad_input", "pose, goal or scan_pose is not finite")
 
+        if self._scan_window > 1:
+            ranges = median_filter_scan(
+                ranges,
+                max_range=self.max_range,
+                body_radius=p.robot_radius,
+                window=self._scan_window,
+            )
         reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
         if not reading.ok:
             return self._refuse("bad_scan", reading.reason, reading.n_invalid)

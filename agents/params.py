@@ -25,6 +25,10 @@ LIMIT_MARGIN = 1e-7
 
 _SPEED = 0.2 * math.sqrt(2.0)
 
+#: ``scan_median = 0`` means this window per variant (1 = no outlier rejection): only
+#: the default ``ce-cbf`` filters scans; ``ce-cbf-paper`` stays the published algorithm.
+DEFAULT_SCAN_MEDIAN: dict[str, int] = {"ce-cbf": 5}
+
 
 class ParamError(ValueError):
     """A parameter is unknown or outside its allowed range; the message names both."""
@@ -54,6 +58,10 @@ class FilterParams:
         robot_radius: r (m), subtracted from the GP value.
         lookahead: l (m), distance of the look-ahead point ahead of the centre.
         p_gain: P of the nominal controller (1/s).
+        scan_median: LiDAR outlier rejection (:mod:`agents.scan_filter`), an int:
+            ``0`` = the variant's default (:data:`DEFAULT_SCAN_MEDIAN`), ``1`` = off
+            (the published algorithm), odd ``k >= 3`` = returns inside the robot
+            dropped and a circular median over ``k`` rays.
     """
 
     variant: str = "ce-cbf"
@@ -72,6 +80,7 @@ class FilterParams:
     robot_radius: float = 0.1
     lookahead: float = 0.06
     p_gain: float = 1.0
+    scan_median: int = 0
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -86,6 +95,13 @@ class FilterParams:
     def input_bound(self) -> float:
         """Per-axis bound the QP enforces, ``u_m/sqrt(2) - 1e-7`` (m/s)."""
         return self.inf_norm_bound - LIMIT_MARGIN
+
+    @property
+    def scan_window(self) -> int:
+        """Median window (rays) this variant uses: ``scan_median``, or its default if 0."""
+        if self.scan_median:
+            return self.scan_median
+        return DEFAULT_SCAN_MEDIAN.get(self.variant, 1)
 
     @property
     def b(self) -> float:
@@ -169,6 +185,13 @@ def _interval(lo: float, hi: float, lo_in: bool, hi_in: bool) -> str:
 def _validate(p: FilterParams) -> None:
     if not isinstance(p.variant, str) or p.variant not in VARIANTS:
         raise ParamError(f"variant must be one of {', '.join(VARIANTS)}; got {p.variant!r}")
+    w = p.scan_median
+    if not (isinstance(w, int) and not isinstance(w, bool) and w >= 0) or (w > 1 and w % 2 == 0):
+        raise ParamError(
+            "scan_median must be 0 (variant default), 1 (off) or an odd number of rays >= 3; "
+            f"got {w!r}"
+        )
+    object.__setattr__(p, "scan_median", int(w))
     numbers = dict(_RANGES)
     numbers["k_abs"] = (0.0, None, False, True)
     for name, (lo, hi, lo_in, hi_in) in numbers.items():

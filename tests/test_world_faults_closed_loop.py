@@ -1,10 +1,11 @@
 """The filter in closed loop with a faulty LiDAR, in process: Sim plus one SafetyFilter per robot.
 
 The Robotarium model's range noise and dropout leave swap4 and nonconvex safe and
-successful. Its outliers (1.4 % of rays at a uniformly random range) do not yet: about
-five phantom returns per scan, the nearest typically under 0.1 m away, drive h below
-zero in most steps, the QP is infeasible and the robots wander on their previous
-input. That case is an expected failure until the filter rejects outliers.
+successful. Its outliers (1.4 % of rays at a uniformly random range: about five phantom
+returns per scan, the nearest typically under 0.1 m away) drive h below zero for the
+published filter, which reads raw scans (``ce-cbf-paper``: the QP is infeasible in over
+80 % of the steps). The default ``ce-cbf`` rejects them (:mod:`agents.scan_filter`) and
+keeps both scenes safe and successful with the full model.
 """
 
 from __future__ import annotations
@@ -53,11 +54,8 @@ def test_robotarium_noise_and_dropout_keep_the_run_safe_and_successful(name, see
     assert_meets_expectations(s, closed_loop(s))
 
 
-@pytest.mark.xfail(
-    strict=True, reason="filter has no outlier rejection: phantom returns make the QP infeasible"
-)
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("name", ["swap4", "nonconvex"])
-def test_the_full_robotarium_model_keeps_the_run_safe_and_successful(name, seed):
+def test_the_full_robotarium_model_keeps_the_default_filter_safe_and_successful(name, seed):
     s = load_scenario(name).with_overrides(lidar={"model": "robotarium", "seed": seed})
     assert_meets_expectations(s, closed_loop(s))
