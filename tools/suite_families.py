@@ -430,7 +430,7 @@ def _mixed(rng: np.random.Generator, seed: int) -> Scenario:
     goals: list[float] = []
     for a in starts:
         for _ in range(50):
-            g = a + math.pi + rng.uniform(-math.pi / 3, math.pi / 3)
+            g = a + math.pi + rng.uniform(-math.pi / 6, math.pi / 6)
             if all(2 * radius * abs(math.sin((g - b) / 2)) >= 0.6 for b in goals):
                 goals.append(g)
                 break
