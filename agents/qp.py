@@ -54,6 +54,9 @@ import osqp.ext_builtin as _osqp
 
 #: Minimum slack (m/s) a row must be able to reach within the input box to count as feasible.
 FEASIBILITY_TOL = 1e-6
+#: Circulation rows with less slack than this (m/s) inside the box: ADMM's tolerance is
+#: wider than the feasible set, so the exact solver answers them.
+SLIVER_TOL = 1e-3
 #: Tolerance (m/s) of the KKT certificate of an OSQP answer, rows normalised to unit
 #: normals: constraint violation, wrong-signed multiplier, multiplier of an inactive
 #: row, stationarity residual.
@@ -292,7 +295,11 @@ class CbfQp:
             )
         iterations = 0
         osqp_status = ""
-        if self.backend == "osqp":
+        # A feasible set thinner than ADMM's tolerance (the circulation row held at the
+        # input bound leaves a sliver at a corner of the box) is beyond OSQP at eps 1e-3:
+        # such a problem goes to the exact solver directly instead of after a failed try.
+        sliver = cir is not None and b * (abs(cir[0]) + abs(cir[1])) - k_sts < SLIVER_TOL
+        if self.backend == "osqp" and not sliver:
             res = self._solve_osqp(unom, grad, cbf_rhs, cir, k_sts)
             if res.feasible:
                 return res

@@ -153,3 +153,19 @@ def test_reset_forgets_the_warm_start():
 def test_bad_bound_is_rejected():
     with pytest.raises(ValueError, match="bound must be a finite positive speed"):
         CbfQp(bound=0.0)
+
+
+def test_a_sliver_feasible_set_goes_to_the_exact_solver_and_is_solved():
+    qp = CbfQp(bound=0.2)
+    # Circulation along an axis held at the input bound: the feasible set is u_x in
+    # [0.2 - 1e-5, 0.2], far thinner than ADMM's tolerance.
+    res = qp.solve((0.1, 0.1), (0.0, 1.0), -0.5, cir=(1.0, 0.0), k_sts=0.2 - 1e-5)
+    assert res.feasible and res.solver == "exact"
+    assert res.ux >= 0.2 - 1e-5 - 1e-12 and res.ux <= 0.2
+    assert res.uy == pytest.approx(0.1)
+
+
+def test_a_circulation_row_with_ample_slack_is_left_to_osqp():
+    qp = CbfQp(bound=0.2)
+    res = qp.solve((0.1, 0.1), (0.0, 1.0), -0.5, cir=(1.0, 0.0), k_sts=0.05)
+    assert res.feasible and res.solver == "osqp"
