@@ -386,6 +386,16 @@ class WorldNode:
                     )
         self._still_window[:, slot] = now
 
+    def _moved_last(self) -> list[float | None]:
+        """Per robot: how far (m) its centre is from where it was STILL_FOR - dt s ago (None
+        when the run is shorter)."""
+        window = self._still_window.shape[1]
+        if self.sim.tick < window:
+            return [None] * len(self.names)
+        # Slot tick % window holds the pose now; the next one the oldest, window - 1 ticks ago.
+        then = self._still_window[:, (self.sim.tick + 1) % window]
+        return [float(d) for d in np.hypot(*(self.sim.poses()[:, :2] - then).T)]
+
     def run(self) -> dict:
         """Run the scenario to its end (duration, all goals reached, or ``stop``)."""
         t0 = time.monotonic()
@@ -494,6 +504,13 @@ class WorldNode:
                 }
             )
         contacts = self.sim.summary()["contacts"]
+        moved_last = self._moved_last()
+        for r, moved in zip(robots, moved_last, strict=True):
+            r["moved_last_s"] = moved
+            # Circulating at the end but standing still is a deadlock, not a livelock.
+            if r["livelock"] and moved is not None and moved < STILL_SPEED * STILL_FOR:
+                r["livelock"] = False
+                r["deadlock"] = True
         reached_all = all(r["reached"] for r in robots)
         violations = []
         exp = sc.expect
@@ -532,6 +549,8 @@ class WorldNode:
             "expect": {"reach_all_within": exp.reach_all_within, "max_contacts": exp.max_contacts},
             "expect_ok": not violations,
             "violations": violations,
+            "deadlocks": sum(r["deadlock"] for r in robots),
+            "livelocks": sum(r["livelock"] for r in robots),
             "robots": robots,
             "events": self._event_log,
         }
