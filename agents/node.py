@@ -38,7 +38,7 @@ import zenoh
 from agents.filter import SafetyFilter, StepRecord
 from agents.params import FilterParams, ParamError
 from schemas import keys
-from schemas.bus import Inbox, SeqPublisher
+from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
 from schemas.helpers import point_xy, pose_xy_yaw, twist_msg
 from schemas.messages import (
@@ -130,9 +130,13 @@ class AgentNode:
         self.dropped: dict[str, int] = {}
         self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
         self._rec = SeqPublisher(session, keys.robot_key(prefix, robot, "filter"))
-        self.inbox = Inbox()
-        for topic in ("scan", "pose", "goal"):
-            self.inbox.subscribe(session, keys.robot_key(prefix, robot, topic), topic)
+        # Inputs are handled right in Zenoh's callback threads, under one lock: no hand-off
+        # to another thread between a pose arriving and its command leaving.
+        self._lock = threading.Lock()
+        self._subs = [
+            session.declare_subscriber(keys.robot_key(prefix, robot, topic), self._on(topic))
+            for topic in ("scan", "pose", "goal")
+        ]
         # Declared last: once the world sees the token, the subscriptions above exist.
         self._token = session.liveliness().declare_token(f"{prefix}/{robot}/{AGENT_TOKEN}")
 
@@ -254,22 +258,33 @@ class AgentNode:
         msg.header = Header(stamp=stamp, frame_id=self.robot)
         return msg
 
+    def _on(self, tag: str):
+        def on_sample(sample: zenoh.Sample) -> None:
+            payload = sample.payload.to_bytes()
+            with self._lock:
+                try:
+                    self.handle(tag, payload)
+                except Exception as exc:  # a bug must not silence the robot's inputs
+                    self._say_once(f"error-{tag}", f"error handling a {tag}: {exc!r}")
+
+        return on_sample
+
     def run(self) -> None:
-        """Serve until ``stop`` is set."""
-        while not self.stop.is_set():
-            item = self.inbox.get(timeout=0.05)
-            if item is not None:
-                self.handle(item.tag, item.payload)
-                continue
-            now = time.monotonic()
-            if self._pose_msg is not None and now - self._pose_since > self.input_wait:
-                self._try_answer(force=True)
-            if not self._world_missing and now - self._last_pose_wall > self.world_timeout:
-                self._world_missing = True
-                # Whatever drives this robot (a bridged ROS 2 base, say) must not keep going.
-                self._cmd.put(self._twist(self._last_stamp, 0.0, 0.0))
-                self._say_once("world", f"no pose for {self.world_timeout} s; waiting for a world")
-                self._warned.discard("world")
+        """Serve until ``stop`` is set (inputs arrive on Zenoh's threads; this is the watchdog)."""
+        while not self.stop.wait(0.05):
+            with self._lock:
+                self._watchdog()
+
+    def _watchdog(self) -> None:
+        now = time.monotonic()
+        if self._pose_msg is not None and now - self._pose_since > self.input_wait:
+            self._try_answer(force=True)
+        if not self._world_missing and now - self._last_pose_wall > self.world_timeout:
+            self._world_missing = True
+            # Whatever drives this robot (a bridged ROS 2 base, say) must not keep going.
+            self._cmd.put(self._twist(self._last_stamp, 0.0, 0.0))
+            self._say_once("world", f"no pose for {self.world_timeout} s; waiting for a world")
+            self._warned.discard("world")
 
 
 def _parse_goal(text: str) -> tuple[float, float]:

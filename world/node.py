@@ -99,6 +99,7 @@ class RobotBook:
     last_cmd: tuple[float, float] = (0.0, 0.0)
     last_cmd_wall: float = -math.inf
     bad_messages: int = 0
+    matched: bool = False
     sum_u: float = 0.0
     sum_u_nom: float = 0.0
     circulating: bool = False
@@ -236,8 +237,8 @@ class WorldNode:
             t = msg.header.stamp.to_sec()
             if t >= book.circulating_t:
                 book.circulating, book.circulating_t = circulating, t
-            reached = self.sim.stats()[self.index[robot]].reached_at
-            if reached is None or t < reached:
+            reached = self.sim.reached_times()[self.index[robot]]
+            if not t >= reached:  # not reached (NaN) or not yet at this stamp
                 book.sum_u += float(np.hypot(msg.u[0], msg.u[1]))
                 book.sum_u_nom += float(np.hypot(msg.u_nom[0], msg.u_nom[1]))
             return None
@@ -262,6 +263,7 @@ class WorldNode:
         book = self.book.get(robot)
         if book is None:
             return
+        book.matched = False  # a new or departed agent: its subscriptions are asked anew
         if alive and not book.live:
             if book.ever_live:
                 book.restarts += 1
@@ -349,12 +351,15 @@ class WorldNode:
         agent whose token is visible but whose subscriptions are not yet matched would
         miss observations; lockstep waits only for ready agents.
         """
-        if not self.book[robot].live:
+        book = self.book[robot]
+        if not book.live:
             return False
-        return all(self._pub[(robot, t)].matched for t in ("scan", "pose", "goal"))
+        if not book.matched:  # asking Zenoh costs ~15 us a key: once per agent is enough
+            book.matched = all(self._pub[(robot, t)].matched for t in ("scan", "pose", "goal"))
+        return book.matched
 
     def _all_reached(self) -> bool:
-        return all(s.reached_at is not None for s in self.sim.stats())
+        return self.sim.all_reached()
 
     def _step(self) -> None:
         info = self.sim.step(self._cmds)
@@ -374,10 +379,10 @@ class WorldNode:
         now = self.sim.poses()[:, :2]
         if tick >= self._still_window.shape[1]:
             moved = np.hypot(*(now - self._still_window[:, slot]).T)
-            stats = self.sim.stats()
+            reached = self.sim.reached_times()
             for i in np.flatnonzero(moved < STILL_SPEED * STILL_FOR):
                 b = self.book[self.names[i]]
-                if b.deadlock_at is None and stats[i].reached_at is None:
+                if b.deadlock_at is None and np.isnan(reached[i]):
                     b.deadlock_at = self.sim.time
                     self._event(
                         "deadlock",
@@ -413,7 +418,7 @@ class WorldNode:
             else:
                 self._realtime_tick(start_wall, timeout)
             if self.opt.progress is not None:
-                reached = sum(s.reached_at is not None for s in self.sim.stats())
+                reached = int((~np.isnan(self.sim.reached_times())).sum())
                 self.opt.progress(self.sim.time, reached, len(self.names))
             if self.opt.stop_at_goal and self._all_reached():
                 break
