@@ -200,3 +200,12 @@ def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
     assert all(r["reached"] for r in s["robots"])
     text = log.read_text()
     assert "waiting for a world" in text and "filter reset" in text
+
+
+@pytest.mark.parametrize("scenario", ["swap4", "nonconvex"])
+def test_the_default_filter_finishes_under_the_robotarium_lidar_model(tmp_path, scenario):
+    from tests.stack import run_summary
+
+    code, s = run_summary(tmp_path, scenario, "--lidar-model", "robotarium", "--lidar-seed", "1")
+    assert code == 0, s["violations"]
+    assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0
