@@ -18,7 +18,10 @@ the command (0, 0) with a reason, and leaves the state untouched.
 
 Statuses in :attr:`StepRecord.status`: ``"solved"``, ``"no_obstacle"``,
 ``"infeasible_kept_previous"`` (the QP had no solution: the previous step's u is
-applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``.
+applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``; and for
+``ce-cbf`` instead of the infeasible one: ``"solved_without_circulation"`` (the QP
+without its circulation row) and ``"steepest_ascent"`` (no input meets the CBF row
+either: the bounded input that raises h fastest).
 """
 
 from __future__ import annotations
@@ -39,6 +42,13 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
+from agents.direction import (
+    DEFAULT_CONFIG,
+    PolicyState,
+    goal_in_sight,
+    nearest_obstacle_extent,
+    policy_step,
+)
 from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.qp import CbfQp
@@ -49,11 +59,16 @@ from agents.unicycle import si_to_unicycle
 
 @dataclass(frozen=True)
 class VariantSpec:
-    """What a variant does: circulation row on/off, hold on/off, circulation angle (rad)."""
+    """What a variant does: circulation row on/off, hold on/off, circulation angle (rad).
+
+    ``policy``: direction and hold by :mod:`agents.direction` instead of the fixed
+    ``theta_cir`` and the published hold rule.
+    """
 
     circulation: bool
     hold: bool
     theta_cir: float = math.pi / 2.0
+    policy: bool = False
 
 
 #: variant name -> behaviour. ``ce-cbf`` starts equal to ``ce-cbf-paper``.
@@ -61,8 +76,11 @@ VARIANT_SPECS: dict[str, VariantSpec] = {
     "cbf-qp": VariantSpec(circulation=False, hold=False),
     "circulation": VariantSpec(circulation=True, hold=False),
     "ce-cbf-paper": VariantSpec(circulation=True, hold=True),
-    "ce-cbf": VariantSpec(circulation=True, hold=True),
+    "ce-cbf": VariantSpec(circulation=True, hold=True, policy=True),
 }
+
+#: Control period (s) the ce-cbf policy's timers count in (one step per pose, 50 Hz).
+STEP_PERIOD = 0.02
 
 
 @dataclass
@@ -96,6 +114,17 @@ class StepRecord:
     qp_iterations: int = 0
     qp_solver: str = ""
     solve_time_us: float = 0.0
+
+
+class _Steepest:
+    """Stand-in QP answer: the input within the bounds that raises h fastest."""
+
+    feasible = True
+    iterations = 0
+    solver = "steepest"
+
+    def __init__(self, ux: float, uy: float) -> None:
+        self.ux, self.uy = ux, uy
 
 
 _NO_POINTS = np.zeros((0, 2))
@@ -138,6 +167,7 @@ class SafetyFilter:
             robot_radius=params.robot_radius,
         )
         self._b = params.b
+        self.policy_config = DEFAULT_CONFIG
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self.reset()
@@ -145,6 +175,7 @@ class SafetyFilter:
     def reset(self) -> None:
         """Back to the initial state: no hold, d0 cleared, previous u zero, no warm start."""
         self.hold_state = HoldState()
+        self.policy_state = PolicyState()
         self._prev_u = (0.0, 0.0)
         self._qp.reset()
 
@@ -271,9 +302,46 @@ class SafetyFilter:
 
             dist = math.hypot(px - gxg, py - gyg)
             state = self.hold_state
-            if spec.hold:
+            theta_cir = spec.theta_cir
+            if spec.policy:
+                k_free = circulation_coefficient(
+                    unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
+                )
+                sight = goal_in_sight(
+                    local.points,
+                    gxg - sx,
+                    gyg - sy,
+                    max_range=self.max_range,
+                    half_width=self.policy_config.sight_width,
+                )
+                self.policy_state, k_cir = policy_step(
+                    self.policy_state,
+                    k_cir_free=k_free,
+                    goal_distance=dist,
+                    unom=(unx, uny),
+                    grad=(ghx, ghy),
+                    in_sight=sight,
+                    extent=nearest_obstacle_extent(
+                        reading.rays,
+                        reading.ranges,
+                        directions,
+                        n_rays=self.rays,
+                        gap=self.policy_config.gap,
+                    )
+                    if self.policy_config.min_extent > 0.0
+                    else math.inf,
+                    dt=STEP_PERIOD,
+                    hold_release=p.hold_release,
+                    hold_threshold=p.hold_threshold,
+                    config=self.policy_config,
+                )
+                state = HoldState(self.policy_state.hold, self.policy_state.d0)
+                theta_cir = self.policy_state.sign * (math.pi / 2.0)
+            elif spec.hold:
                 state = release_hold(state, dist, hold_release=p.hold_release)
-            if state.hold:
+            if spec.policy:
+                pass
+            elif state.hold:
                 k_cir = 1.0
             else:
                 k_cir = circulation_coefficient(
@@ -286,14 +354,24 @@ class SafetyFilter:
 
             cir = None
             if spec.circulation and (ghx != 0.0 or ghy != 0.0):
-                u_cir = circulation_direction(ghx, ghy, spec.theta_cir)
+                u_cir = circulation_direction(ghx, ghy, theta_cir)
                 cir = u_cir
             res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, cir, k_sts)
             iterations = res.iterations
             qp_solver = res.solver
+            status = "solved"
+            if not res.feasible and spec.policy:
+                # Safety before circulation: drop the circulation row; with the CBF
+                # row alone still infeasible, climb h as fast as the bounds allow.
+                res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, None, k_sts)
+                iterations += res.iterations
+                status = "solved_without_circulation"
+                if not res.feasible:
+                    bnd = self._qp.bound
+                    res = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
+                    status = "steepest_ascent"
             if res.feasible:
                 ux, uy = res.ux, res.uy
-                status = "solved"
             else:
                 ux, uy = self._prev_u
                 status = "infeasible_kept_previous"
