@@ -42,13 +42,7 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
-from agents.direction import (
-    DEFAULT_CONFIG,
-    PolicyState,
-    goal_in_sight,
-    nearest_obstacle_extent,
-    policy_step,
-)
+from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step
 from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.qp import CbfQp
@@ -307,29 +301,12 @@ class SafetyFilter:
                 k_free = circulation_coefficient(
                     unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
                 )
-                sight = goal_in_sight(
-                    local.points,
-                    gxg - sx,
-                    gyg - sy,
-                    max_range=self.max_range,
-                    half_width=self.policy_config.sight_width,
-                )
                 self.policy_state, k_cir = policy_step(
                     self.policy_state,
                     k_cir_free=k_free,
                     goal_distance=dist,
                     unom=(unx, uny),
                     grad=(ghx, ghy),
-                    in_sight=sight,
-                    extent=nearest_obstacle_extent(
-                        reading.rays,
-                        reading.ranges,
-                        directions,
-                        n_rays=self.rays,
-                        gap=self.policy_config.gap,
-                    )
-                    if self.policy_config.min_extent > 0.0
-                    else math.inf,
                     dt=STEP_PERIOD,
                     hold_release=p.hold_release,
                     hold_threshold=p.hold_threshold,
