@@ -1,0 +1,61 @@
+"""ce-cbf in closed loop, in process (world.sim.Sim + one SafetyFilter per robot).
+
+The runs are suite scenes where the published filter (``ce-cbf-paper``) fails and the
+default solves them (docs/filter.md): every robot at its goal, no contact, the
+bodies never closer than 0 m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.filter import SafetyFilter
+from agents.params import FilterParams
+from tools.suite_families import generate
+from world.sim import Sim
+
+
+def run(family: str, seed: int, variant: str) -> dict[str, object]:
+    scenario = generate(family, seed)
+    sim = Sim(scenario)
+    filters = [
+        SafetyFilter(
+            FilterParams.from_mapping({**scenario.robot_params(name), "variant": variant}),
+            rays=scenario.lidar.rays,
+            max_range=scenario.lidar.range,
+        )
+        for name in scenario.robot_names()
+    ]
+    for _ in range(scenario.ticks):
+        poses, scans, goals = sim.poses(), sim.scans(), sim.goals()
+        sim.step(np.array([f.step(scans[i], poses[i], goals[i])[0] for i, f in enumerate(filters)]))
+        if sim.all_reached():
+            break
+    return sim.summary()
+
+
+CASES = [
+    ("swap-8", 1),  # paper: one robot orbits its goal in a hold
+    ("doorway", 0),  # paper: orbits a corner of its room in a hold
+    ("trap-random", 9),  # paper: stands still in front of an L
+    ("trap-random", 10),  # paper: orbits
+]
+
+
+@pytest.mark.parametrize(("family", "seed"), CASES)
+def test_the_default_filter_solves_scenes_the_published_one_does_not(family, seed):
+    summary = run(family, seed, "ce-cbf")
+    assert summary["all_reached_at"] is not None
+    assert summary["contacts"] == 0
+    assert summary["min_clearance"] >= 0.0
+
+
+@pytest.mark.parametrize(("family", "seed"), CASES[:2])
+def test_the_published_filter_fails_those_scenes(family, seed):
+    assert run(family, seed, "ce-cbf-paper")["all_reached_at"] is None
+
+
+def test_the_default_filter_still_escapes_the_paper_trap():
+    summary = run("nonconvex-paper", 0, "ce-cbf")
+    assert summary["all_reached_at"] is not None and summary["contacts"] == 0

@@ -1,0 +1,165 @@
+"""The ce-cbf circulation policy (agents.direction) and its place in the filter."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agents.circulation import circulation_direction
+from agents.direction import DEFAULT_CONFIG, PolicyState, pick_sign, policy_step
+from agents.filter import SafetyFilter
+from agents.params import FilterParams
+
+TIE = DEFAULT_CONFIG.tie
+STEP = 0.02
+HOLDING = PolicyState(True, 1.0, 1, 1.0, 0.0, 0)
+
+
+def step(state, *, k=1.0, d=1.0, unom=(0.2, 0.0), grad=(-1.0, 0.0)):
+    return policy_step(
+        state,
+        k_cir_free=k,
+        goal_distance=d,
+        unom=unom,
+        grad=grad,
+        dt=STEP,
+        hold_release=0.3,
+        hold_threshold=0.99,
+    )
+
+
+# ---- direction -----------------------------------------------------------------------
+
+
+def test_the_sense_follows_the_nominal_input_around_the_obstacle():
+    # obstacle ahead (+x), grad h = -x; R(+pi/2) grad = -y
+    assert pick_sign(0.2, -0.1, -1.0, 0.0, tie=TIE) == 1
+    assert pick_sign(0.2, +0.1, -1.0, 0.0, tie=TIE) == -1
+
+
+def test_a_head_on_meeting_goes_to_plus_pi_over_2_for_every_robot():
+    assert pick_sign(0.2, 0.0, -1.0, 0.0, tie=TIE) == 1
+    assert pick_sign(-0.2, 0.0, 1.0, 0.0, tie=TIE) == 1
+
+
+def test_no_gradient_gives_plus_pi_over_2():
+    assert pick_sign(0.2, 0.1, 0.0, 0.0, tie=TIE) == 1
+
+
+@given(
+    st.floats(-math.pi, math.pi),
+    st.floats(-math.pi, math.pi),
+    st.floats(0.01, 0.3),
+)
+def test_while_not_holding_u_cir_never_opposes_u_nom_beyond_the_tie_band(a_grad, a_nom, speed):
+    grad = (math.cos(a_grad), math.sin(a_grad))
+    unom = (speed * math.cos(a_nom), speed * math.sin(a_nom))
+    state, _ = step(PolicyState(), k=0.5, unom=unom, grad=grad)
+    assert not state.hold
+    u_cir = circulation_direction(*grad, state.sign * math.pi / 2)
+    assert u_cir[0] * unom[0] + u_cir[1] * unom[1] >= -TIE * speed - 1e-12
+
+
+def test_a_hold_begins_with_plus_pi_over_2_whatever_u_nom():
+    state, k = step(PolicyState(), k=0.995, unom=(0.2, 0.1))
+    assert (state.hold, state.sign, k) == (True, 1, 0.995)
+
+
+def test_a_hold_keeps_its_sense_and_forces_circulation():
+    state, k = step(HOLDING, k=-1.0, unom=(0.2, 0.1))
+    assert (state.hold, state.sign, k) == (True, 1, 1.0)
+
+
+# ---- release -------------------------------------------------------------------------
+
+
+def test_progress_ends_the_hold_as_published():
+    state, _ = step(HOLDING, k=0.0, d=0.69)
+    assert not state.hold
+
+
+def test_a_hold_without_progress_ends_after_the_stall_time():
+    state = HOLDING
+    for _ in range(int(DEFAULT_CONFIG.stall / STEP) - 1):
+        state, _ = step(state, k=-1.0)
+    assert state.hold
+    for _ in range(3):
+        state, _ = step(state, k=-1.0)
+    assert (state.hold, state.escapes) == (False, 1)
+
+
+def test_after_a_stall_the_next_hold_circulates_the_other_way():
+    stalled = HOLDING._replace(stalled=DEFAULT_CONFIG.stall)
+    state, _ = step(stalled, k=0.995)
+    assert (state.hold, state.sign, state.escapes) == (True, -1, 1)
+
+
+def test_each_stall_doubles_the_patience():
+    second = PolicyState(True, 1.0, -1, 1.0, 1.5 * DEFAULT_CONFIG.stall, 1)
+    state, _ = step(second, k=-1.0)
+    assert state.hold
+
+
+def test_approaching_the_goal_restarts_the_stall_clock():
+    state, _ = step(HOLDING._replace(stalled=5.0), k=-1.0, d=0.9)
+    assert (state.hold, state.stalled, state.best) == (True, 0.0, 0.9)
+
+
+def test_progress_forgets_earlier_stalls():
+    state, _ = step(PolicyState(True, 1.0, -1, 1.0, 0.0, 3), k=0.0, d=0.6)
+    assert state.escapes == 0
+
+
+# ---- in the filter: no equilibrium but the goal --------------------------------------
+
+
+def disc_scan(center, radius, pose, rays=360, d_max=0.5):
+    """Exact ranges from ``pose`` to a disc (m), no return = d_max."""
+    x, y, th = pose
+    ang = th + np.arange(rays) * 2 * np.pi / rays
+    dx, dy = np.cos(ang), np.sin(ang)
+    ox, oy = x - center[0], y - center[1]
+    b = ox * dx + oy * dy
+    c = ox * ox + oy * oy - radius * radius
+    disc = b * b - c
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    r = np.where((disc >= 0) & (t > 0), t, d_max)
+    return np.minimum(r, d_max).astype(np.float32)
+
+
+@settings(max_examples=150)
+@given(
+    st.floats(-math.pi, math.pi),  # bearing of the obstacle from the robot
+    st.floats(0.17, 0.45),  # centre distance to the disc surface... plus radius below
+    st.floats(0.05, 0.3),  # disc radius
+    st.floats(-math.pi, math.pi),  # heading
+    st.floats(-math.pi, math.pi),  # goal bearing
+    st.floats(0.3, 3.0),  # goal distance
+    st.sampled_from(["moving", "static"]),
+)
+def test_the_default_filter_never_stands_still_away_from_its_goal(
+    bearing, gap, radius, heading, goal_bearing, goal_dist, preset
+):
+    pose = (0.0, 0.0, heading)
+    center = ((gap + radius) * math.cos(bearing), (gap + radius) * math.sin(bearing))
+    goal = (goal_dist * math.cos(goal_bearing), goal_dist * math.sin(goal_bearing))
+    filt = SafetyFilter(FilterParams.preset(preset))
+    rec = filt.step(disc_scan(center, radius, pose), pose, goal)[1]
+    assert rec.status != "infeasible_kept_previous"
+    assert math.hypot(*rec.u) > 1e-3
+
+
+def test_an_infeasible_qp_falls_back_to_the_safest_input():
+    # a wall of returns all around at 0.12 m: no input meets the CBF row
+    filt = SafetyFilter(FilterParams())
+    rec = filt.step(np.full(360, 0.12, dtype=np.float32), (0.0, 0.0, 0.0), (1.0, 0.0))[1]
+    assert rec.status in ("solved_without_circulation", "steepest_ascent")
+    assert np.all(np.isfinite(rec.u))
+
+
+@pytest.mark.parametrize("variant", ["ce-cbf-paper", "circulation", "cbf-qp"])
+def test_the_other_variants_keep_the_published_rules(variant):
+    filt = SafetyFilter(FilterParams(variant=variant))
+    assert not filt.spec.policy
