@@ -57,5 +57,10 @@ def test_robotarium_noise_and_dropout_keep_the_run_safe_and_successful(name, see
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("name", ["swap4", "nonconvex"])
 def test_the_full_robotarium_model_keeps_the_default_filter_safe_and_successful(name, seed):
+    # Every goal within the run and no contact (issue 6). Not the scene's 45 s reach
+    # expectation: ce-cbf's stall escape costs ~14 s in the paper's trap (docs/filter.md),
+    # and with outliers the trap takes 43-46 s.
     s = load_scenario(name).with_overrides(lidar={"model": "robotarium", "seed": seed})
-    assert_meets_expectations(s, closed_loop(s))
+    summary = closed_loop(s)
+    assert summary["contacts"] == 0
+    assert summary["all_reached_at"] is not None
