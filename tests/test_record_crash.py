@@ -42,6 +42,9 @@ def _start_recorder(endpoint: str, path: Path) -> subprocess.Popen:
 def _publish_poses(session, seconds: float, period: float = 0.01) -> list[float]:
     """Publish poses stamped 0, period, ... for ``seconds``; return each one's send time."""
     publisher = session.declare_publisher(KEY)
+    deadline = time.monotonic() + 15.0  # until the recorder's subscription is known here
+    while not publisher.matching_status.matching and time.monotonic() < deadline:
+        time.sleep(0.01)
     sent = []
     t0 = time.monotonic()
     i = 0
