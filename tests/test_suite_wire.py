@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-import struct
 
 import pytest
 from hypothesis import given, settings
 
-from schemas.codec import decode, encode
+from schemas.codec import DecodeError, decode, encode
 from schemas.messages import FilterRecord, PoseStamped
 from schemas.strategies import message_strategy
 from tools.suite import filter_fields, pose_fields
@@ -35,7 +34,7 @@ def test_pose_fields_read_what_the_decoder_reads(msg):
 
 def test_a_truncated_or_foreign_payload_is_refused():
     data = encode(FilterRecord())
-    with pytest.raises(ValueError):
+    with pytest.raises(DecodeError):
         filter_fields(b"\x01\x00" + data[2:])  # big-endian CDR
-    with pytest.raises(struct.error):
+    with pytest.raises(DecodeError):
         pose_fields(b"\x00\x01\x00\x00")

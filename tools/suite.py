@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import os
 import platform
 import struct
@@ -36,6 +35,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from schemas.peek import peek_filter, peek_pose_xy
 from tools.suite_families import FAMILIES, FamilyError, family
 
 #: Variants run by default, the default first.
@@ -113,58 +113,20 @@ def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, int]]) -> l
 # ---------------------------------------------------------------------------
 
 
-_CDR_LE = b"\x00\x01"
-_STAMP = struct.Struct("<iI")
-_U32 = struct.Struct("<I")
-_FILTER_SCALARS = struct.Struct("<5d")  # h, grad_h[2], k_cir, k_sts
-_TWO_VECTORS = struct.Struct("<4d")  # u_nom[2], u[2]
-_XY = struct.Struct("<2d")
-
-
-def _aligned(pos: int, size: int) -> int:
-    """``pos`` moved up to a multiple of ``size``, counted after the 4-byte CDR header."""
-    return pos + (-(pos - 4)) % size
-
-
-def _after_string(data: bytes, pos: int) -> int:
-    pos = _aligned(pos, 4)
-    return pos + 4 + _U32.unpack_from(data, pos)[0]
-
-
 def filter_fields(data: bytes) -> tuple[float, float, float, bool]:
-    """``(stamp s, |u|, |u_nom|, circulating)`` of a CDR ``FilterRecord``, read in place.
-
-    Reads only the fields the suite needs (a few microseconds instead of a full
-    decode of the kept LiDAR points); ``circulating`` is ``hold or k_sts > 0``.
+    """``(stamp s, |u|, |u_nom|, circulating)`` of a CDR ``FilterRecord``, read in place
+    (:func:`schemas.peek.peek_filter`); ``circulating`` is ``hold or k_sts > 0``.
 
     Raises:
-        ValueError: not little-endian CDR, or too short (``struct.error``).
+        schemas.codec.DecodeError: not a readable FilterRecord.
     """
-    if data[:2] != _CDR_LE:
-        raise ValueError("not a little-endian CDR payload")
-    sec, nsec = _STAMP.unpack_from(data, 4)
-    pos = _after_string(data, 12)  # header.frame_id
-    pos = _aligned(pos, 4) + 4  # seq
-    pos = _after_string(data, pos)  # variant
-    pos = _aligned(pos, 8)
-    k_sts = _FILTER_SCALARS.unpack_from(data, pos)[4]
-    pos += _FILTER_SCALARS.size
-    hold = data[pos] != 0
-    n0, n1, u0, u1 = _TWO_VECTORS.unpack_from(data, _aligned(pos + 1, 8))
-    return sec + nsec * 1e-9, math.hypot(u0, u1), math.hypot(n0, n1), bool(hold or k_sts > 0.0)
+    f = peek_filter(data)
+    return f.stamp, f.speed, f.nominal_speed, bool(f.hold or f.k_sts > 0.0)
 
 
 def pose_fields(data: bytes) -> tuple[float, float, float]:
-    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped``, read in place.
-
-    Raises:
-        ValueError: not little-endian CDR, or too short (``struct.error``).
-    """
-    if data[:2] != _CDR_LE:
-        raise ValueError("not a little-endian CDR payload")
-    sec, nsec = _STAMP.unpack_from(data, 4)
-    x, y = _XY.unpack_from(data, _aligned(_after_string(data, 12), 8))
-    return sec + nsec * 1e-9, x, y
+    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped`` (:func:`schemas.peek.peek_pose_xy`)."""
+    return peek_pose_xy(data)
 
 
 @dataclass

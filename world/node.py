@@ -42,7 +42,8 @@ from schemas import keys
 from schemas.bus import Inbox, Received, SeqPublisher
 from schemas.codec import DecodeError, decode, encode
 from schemas.helpers import clock_msg, header, point_msg, point_xy, pose_msg, scan_msg
-from schemas.messages import FilterRecord, PointStamped, StaticMap, Time, TwistStamped, WorldEvent
+from schemas.messages import PointStamped, StaticMap, Time, TwistStamped, WorldEvent
+from schemas.peek import peek_filter
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
@@ -212,7 +213,7 @@ class WorldNode:
             elif item.tag == "goal":
                 msg = decode(PointStamped, item.payload)
             else:
-                msg = decode(FilterRecord, item.payload)
+                msg = peek_filter(item.payload)  # the few fields kept here, read in place
         except DecodeError as exc:
             book.bad_messages += 1
             self._warn_once(
@@ -228,19 +229,19 @@ class WorldNode:
             return None
         if item.tag == "filter":
             book.variant = msg.variant
-            if self._end_stamp is not None and _stamp_key(msg.header.stamp) >= self._end_stamp:
+            if self._end_stamp is not None and (msg.sec, msg.nanosec) >= self._end_stamp:
                 return None  # answers the final state, after the last step
             # cbf-qp has no circulation row: its k_sts is only informative.
             circulating = bool(msg.hold or (msg.k_sts > 0.0 and msg.variant != "cbf-qp"))
             if circulating:
                 book.circulation_s += self.scenario.dt
-            t = msg.header.stamp.to_sec()
+            t = msg.stamp
             if t >= book.circulating_t:
                 book.circulating, book.circulating_t = circulating, t
             reached = self.sim.reached_times()[self.index[robot]]
             if not t >= reached:  # not reached (NaN) or not yet at this stamp
-                book.sum_u += float(np.hypot(msg.u[0], msg.u[1]))
-                book.sum_u_nom += float(np.hypot(msg.u_nom[0], msg.u_nom[1]))
+                book.sum_u += msg.speed
+                book.sum_u_nom += msg.nominal_speed
             return None
         v, w = float(msg.twist.linear.x), float(msg.twist.angular.z)
         if not (math.isfinite(v) and math.isfinite(w)):
