@@ -144,18 +144,8 @@ def summarize(run: RunLog) -> dict:
     contacts = sum(r["obstacle_contacts"] for r in robots)
     contacts += sum(r["robot_contacts"] for r in robots) // 2
     reached_all = bool(robots) and all(r["reached"] for r in robots)
-    violations = []
-    if expect is not None:
-        if expect.reach_all_within is not None:
-            late = [
-                r["name"]
-                for r in robots
-                if r["t_reach"] is None or r["t_reach"] > expect.reach_all_within + 1e-9
-            ]
-            if late:
-                violations.append(f"not at goal within {expect.reach_all_within} s: {late}")
-        if expect.max_contacts is not None and contacts > expect.max_contacts:
-            violations.append(f"{contacts} contacts > max_contacts {expect.max_contacts}")
+    t_reach = {r["name"]: r["t_reach"] for r in robots}
+    violations = expect.violations(t_reach, contacts) if expect is not None else []
     variants = sorted({r["variant"] for r in robots if r["variant"]})
     finished = any(ev.kind == "run_finished" for ev in run.events)
     return {

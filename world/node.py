@@ -518,18 +518,8 @@ class WorldNode:
                 r["livelock"] = False
                 r["deadlock"] = True
         reached_all = all(r["reached"] for r in robots)
-        violations = []
         exp = sc.expect
-        if exp.reach_all_within is not None:
-            late = [
-                r["name"]
-                for r in robots
-                if r["t_reach"] is None or r["t_reach"] > exp.reach_all_within + 1e-9
-            ]
-            if late:
-                violations.append(f"not at goal within {exp.reach_all_within} s: {late}")
-        if exp.max_contacts is not None and contacts > exp.max_contacts:
-            violations.append(f"{contacts} contacts > max_contacts {exp.max_contacts}")
+        violations = exp.violations({r["name"]: r["t_reach"] for r in robots}, contacts)
         variants = sorted({r["variant"] for r in robots if r["variant"]})
         lat = np.array(self._latency) * 1e3
         latency = {

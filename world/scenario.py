@@ -212,6 +212,17 @@ class Expect:
     reach_all_within: float | None = None
     max_contacts: int | None = None
 
+    def violations(self, t_reach: dict[str, float | None], contacts: int) -> list[str]:
+        """What a run with these reach times (s, None = never) and contacts broke."""
+        broken = []
+        if self.reach_all_within is not None:
+            late = [n for n, t in t_reach.items() if t is None or t > self.reach_all_within + 1e-9]
+            if late:
+                broken.append(f"not at goal within {self.reach_all_within} s: {late}")
+        if self.max_contacts is not None and contacts > self.max_contacts:
+            broken.append(f"{contacts} contacts > max_contacts {self.max_contacts}")
+        return broken
+
 
 @dataclass(frozen=True)
 class Scenario:
