@@ -94,3 +94,15 @@ def test_secure_refuses_an_outside_router(tmp_path):
         str(tmp_path),
     )
     assert proc.returncode == 2 and "--secure" in proc.stderr
+
+
+def test_robots_in_one_world_can_run_different_variants(tmp_path):
+    text = zencbf("scenarios", "headon2", "--toml").stdout
+    marker = "goal = [-0.75, 0.0]\n"
+    assert marker in text
+    path = tmp_path / "mixed_variants.toml"
+    path.write_text(text.replace(marker, marker + 'filter = { variant = "cbf-qp" }\n', 1))
+    code, s = run_summary(tmp_path, str(path))
+    assert [r["variant"] for r in s["robots"]] == ["ce-cbf", "cbf-qp"]
+    assert s["variant"] == "cbf-qp,ce-cbf"
+    assert s["contacts"] == 0
