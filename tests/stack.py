@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 
@@ -35,3 +38,83 @@ def run_summary(tmp_path: Path, scenario: str, *args: str) -> tuple[int, dict]:
     )
     assert summary.exists(), f"no summary; exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
     return proc.returncode, json.loads(summary.read_text())
+
+
+def spawn(*args: str, log: Path) -> subprocess.Popen:
+    """Start ``zencbf ARGS`` in the background, its output appended to ``log``."""
+    out = open(log, "ab")  # noqa: SIM115 - the child owns it
+    return subprocess.Popen(
+        [sys.executable, "-m", "tools.cli", *args],
+        stdout=out,
+        stderr=out,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def stop(*procs: subprocess.Popen) -> None:
+    """SIGTERM each process still running; SIGKILL what has not ended 10 s later."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def start_realtime_swap4(tmp_path: Path, prefix: str, *extra: str) -> subprocess.Popen:
+    """``zencbf run swap4 --realtime --no-record`` under ``prefix``; output captured as text."""
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tools.cli",
+            "run",
+            "swap4",
+            "--realtime",
+            "--no-record",
+            "--quiet",
+            "--runs-dir",
+            str(tmp_path),
+            "--prefix",
+            prefix,
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        text=True,
+    )
+
+
+def cmdline(pid: int) -> str:
+    """The command line of process ``pid`` ("" once it is gone)."""
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def processes_mentioning(text: str) -> list[int]:
+    """Processes (other than pytest's) whose command line contains ``text``."""
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        cmd = cmdline(int(pid))
+        if text in cmd and "pytest" not in cmd:
+            found.append(int(pid))
+    return found
+
+
+def agent_pid(prefix: str, robot: str, *, timeout: float = 30.0) -> int:
+    """The pid of ``robot``'s agent process under ``prefix`` (waits until it exists)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for pid in processes_mentioning(prefix):
+            if f"--robot {robot} " in cmdline(pid):
+                return pid
+        time.sleep(0.1)
+    raise AssertionError(f"no agent process for {robot}")

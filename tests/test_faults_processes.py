@@ -17,18 +17,11 @@ import zenoh
 from schemas.codec import decode
 from schemas.helpers import pose_xy_yaw
 from schemas.messages import Clock, PoseStamped
-from tests.test_stack_processes import _processes_mentioning, _spawn, _stop
+from tests.stack import agent_pid, spawn, start_realtime_swap4, stop
 from tools.run import free_port
 from tools.zenoh_conf import make_config
 
 pytestmark = pytest.mark.stack
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-    except OSError:
-        return ""
 
 
 class Watch:
@@ -63,54 +56,24 @@ class Watch:
 
 
 def _run(tmp_path: Path, ep: str, prefix: str, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "tools.cli",
-            "run",
-            "swap4",
-            "--realtime",
-            "--no-record",
-            "--quiet",
-            "--runs-dir",
-            str(tmp_path),
-            "--connect",
-            ep,
-            "--prefix",
-            prefix,
-            "--summary",
-            str(tmp_path / "summary.json"),
-            *extra,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        stdin=subprocess.DEVNULL,
-        text=True,
-    )
-
-
-def _agent_pid(prefix: str, robot: str) -> int:
-    for pid in _processes_mentioning(prefix):
-        if f"--robot {robot} " in _cmdline(pid):
-            return pid
-    raise AssertionError(f"no agent process for {robot}")
+    summary = str(tmp_path / "summary.json")
+    return start_realtime_swap4(tmp_path, prefix, "--connect", ep, "--summary", summary, *extra)
 
 
 def _kill_agent_after_3s(tmp_path: Path, *extra: str) -> tuple[dict, float, Watch, str]:
     ep = f"tcp/127.0.0.1:{free_port()}"
     prefix = f"fault{os.getpid()}{len(extra)}"
-    router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+    router = spawn("router", "--listen", ep, log=tmp_path / "router.log")
     try:
         with zenoh.open(make_config(connect=[ep])) as session:
             watch = Watch(session, prefix, "tb2")
             run = _run(tmp_path, ep, prefix, *extra)
             watch.wait_sim(3.0)
-            os.kill(_agent_pid(prefix, "tb2"), signal.SIGKILL)
+            os.kill(agent_pid(prefix, "tb2"), signal.SIGKILL)
             killed = time.monotonic()
             out, err = run.communicate(timeout=90)
     finally:
-        _stop(router)
+        stop(router)
     return json.loads((tmp_path / "summary.json").read_text()), killed, watch, out + err
 
 
@@ -137,7 +100,7 @@ def test_a_restarted_agent_takes_over_and_finishes(tmp_path):
 def test_the_run_survives_a_router_restart(tmp_path):
     ep = f"tcp/127.0.0.1:{free_port()}"
     prefix = f"router{os.getpid()}"
-    router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+    router = spawn("router", "--listen", ep, log=tmp_path / "router.log")
     try:
         with zenoh.open(make_config(connect=[ep])) as session:
             watch = Watch(session, prefix, "tb0")
@@ -146,10 +109,10 @@ def test_the_run_survives_a_router_restart(tmp_path):
             router.kill()
             router.wait()
             time.sleep(1.0)
-            router = _spawn("router", "--listen", ep, log=tmp_path / "router.log")
+            router = spawn("router", "--listen", ep, log=tmp_path / "router.log")
             out, err = run.communicate(timeout=120)
     finally:
-        _stop(router)
+        stop(router)
     s = json.loads((tmp_path / "summary.json").read_text())
     assert all(r["reached"] for r in s["robots"]), out + err
     assert s["contacts"] == 0
@@ -168,9 +131,9 @@ def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
     ep = f"tcp/127.0.0.1:{free_port()}"
     log = tmp_path / "log.txt"
     conn = ["--connect", ep]
-    router = _spawn("router", "--listen", ep, log=log)
+    router = spawn("router", "--listen", ep, log=log)
     agents = [
-        _spawn(
+        spawn(
             "agent",
             "--robot",
             n,
@@ -183,7 +146,7 @@ def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
         )
         for n in ("tb0", "tb1")
     ]
-    first = _spawn("world", str(scenario), "--realtime", *conn, log=log)
+    first = spawn("world", str(scenario), "--realtime", *conn, log=log)
     try:
         with zenoh.open(make_config(connect=[ep])) as session:
             Watch(session, "zencbf", "tb0").wait_sim(2.0)
@@ -192,10 +155,10 @@ def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
         time.sleep(1.5)  # agents notice (0.5 s), command zero and keep running
         assert all(a.poll() is None for a in agents)
         summary = tmp_path / "summary.json"
-        second = _spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
+        second = spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
         assert second.wait(timeout=60) == 0, log.read_text()
     finally:
-        _stop(*agents, first, router)
+        stop(*agents, first, router)
     s = json.loads(summary.read_text())
     assert all(r["reached"] for r in s["robots"])
     text = log.read_text()

@@ -5,10 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 import zenoh
@@ -17,7 +14,15 @@ from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from schemas.helpers import point_msg
 from schemas.messages import Clock
-from tests.stack import run_summary, zencbf
+from tests.stack import (
+    agent_pid,
+    processes_mentioning,
+    run_summary,
+    spawn,
+    start_realtime_swap4,
+    stop,
+    zencbf,
+)
 from tools.run import free_port
 from tools.zenoh_conf import make_config
 
@@ -33,42 +38,6 @@ goal = [1.0, 0.0]
 """
 
 
-def _spawn(*args: str, log: Path) -> subprocess.Popen:
-    out = open(log, "ab")  # noqa: SIM115 - the child owns it
-    return subprocess.Popen(
-        [sys.executable, "-m", "tools.cli", *args],
-        stdout=out,
-        stderr=out,
-        stdin=subprocess.DEVNULL,
-    )
-
-
-def _stop(*procs: subprocess.Popen) -> None:
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    for p in procs:
-        try:
-            p.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
-def _processes_mentioning(text: str) -> list[int]:
-    found = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if text in cmd and "pytest" not in cmd:
-            found.append(int(pid))
-    return found
-
-
 def test_start_order_does_not_matter(tmp_path):
     scenario = tmp_path / "one.toml"
     scenario.write_text(ONE_ROBOT)
@@ -76,14 +45,14 @@ def test_start_order_does_not_matter(tmp_path):
     summary = tmp_path / "summary.json"
     log = tmp_path / "log.txt"
     conn = ["--connect", ep]
-    agent = _spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
-    world = _spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
+    agent = spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
+    world = spawn("world", str(scenario), "--summary", str(summary), *conn, log=log)
     time.sleep(1.0)  # both are up and retrying before any router exists
-    router = _spawn("router", "--listen", ep, log=log)
+    router = spawn("router", "--listen", ep, log=log)
     try:
         assert world.wait(timeout=60) == 0, log.read_text()
     finally:
-        _stop(agent, world, router)
+        stop(agent, world, router)
     s = json.loads(summary.read_text())
     assert s["robots"][0]["reached"]
 
@@ -95,9 +64,9 @@ def test_a_goal_published_during_the_run_is_driven_to(tmp_path):
     summary = tmp_path / "summary.json"
     log = tmp_path / "log.txt"
     conn = ["--connect", ep]
-    router = _spawn("router", "--listen", ep, log=log)
-    agent = _spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
-    world = _spawn("world", str(scenario), "--summary", str(summary), "--realtime", *conn, log=log)
+    router = spawn("router", "--listen", ep, log=log)
+    agent = spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
+    world = spawn("world", str(scenario), "--summary", str(summary), "--realtime", *conn, log=log)
     try:
         with zenoh.open(make_config(connect=[ep])) as session:
             sim_t = [0.0]
@@ -114,7 +83,7 @@ def test_a_goal_published_during_the_run_is_driven_to(tmp_path):
                 time.sleep(0.1)
             assert world.wait(timeout=60) == 0, log.read_text()
     finally:
-        _stop(agent, world, router)
+        stop(agent, world, router)
     s = json.loads(summary.read_text())
     robot = s["robots"][0]
     assert robot["reached"] and robot["final_distance"] < 0.05
@@ -130,76 +99,29 @@ def test_realtime_run_reaches_like_lockstep(tmp_path):
 
 def test_ctrl_c_ends_every_child_process(tmp_path):
     prefix = f"ctrlc{os.getpid()}"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "tools.cli",
-            "run",
-            "swap4",
-            "--realtime",
-            "--no-record",
-            "--quiet",
-            "--runs-dir",
-            str(tmp_path),
-            "--prefix",
-            prefix,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        stdin=subprocess.DEVNULL,
-    )
+    proc = start_realtime_swap4(tmp_path, prefix)
     deadline = time.monotonic() + 30
-    while len(_processes_mentioning(prefix)) < 5 and time.monotonic() < deadline:
+    while len(processes_mentioning(prefix)) < 5 and time.monotonic() < deadline:
         time.sleep(0.1)  # the world and four agents (the launcher's own line names pytest)
-    assert len(_processes_mentioning(prefix)) >= 5
+    assert len(processes_mentioning(prefix)) >= 5
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=30) == 130
     time.sleep(0.5)
-    assert _processes_mentioning(prefix) == []
+    assert processes_mentioning(prefix) == []
 
 
 def test_a_dying_agent_is_reported_and_the_run_goes_on(tmp_path):
     prefix = f"dies{os.getpid()}"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "tools.cli",
-            "run",
-            "swap4",
-            "--realtime",
-            "--no-record",
-            "--quiet",
-            "--runs-dir",
-            str(tmp_path),
-            "--prefix",
-            prefix,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        stdin=subprocess.DEVNULL,
-        text=True,
-    )
-    deadline = time.monotonic() + 30
-    agents: list[int] = []
-    while not agents and time.monotonic() < deadline:
-        agents = [
-            p
-            for p in _processes_mentioning(prefix)
-            if "--robot tb2"
-            in Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        ]
-        time.sleep(0.1)
-    assert agents
+    proc = start_realtime_swap4(tmp_path, prefix)
+    pid = agent_pid(prefix, "tb2")
     time.sleep(2.0)
-    os.kill(agents[0], signal.SIGKILL)
+    os.kill(pid, signal.SIGKILL)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 3  # the run ended, but a process it started died
     assert "agent tb2 exited" in err
     assert "process died: agent tb2" in out
     time.sleep(0.5)
-    assert _processes_mentioning(prefix) == []
+    assert processes_mentioning(prefix) == []
 
 
 def test_zencbf_scenarios_lists_the_builtins():

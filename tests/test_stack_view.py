@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from tests.test_stack_processes import _processes_mentioning
+from tests.stack import processes_mentioning
 from tools.run import free_port
 
 pytestmark = pytest.mark.stack
@@ -52,7 +52,7 @@ def test_viewer_stays_after_the_run_until_ctrl_c(tmp_path):
                 out += chunk
             if not interrupted and b"Ctrl-C to stop it" in out:
                 time.sleep(0.5)
-                assert _processes_mentioning(f"--port {port}"), "no viewer after the run"
+                assert processes_mentioning(f"--port {port}"), "no viewer after the run"
                 os.kill(pid, signal.SIGINT)
                 interrupted = True
     finally:
@@ -63,4 +63,4 @@ def test_viewer_stays_after_the_run_until_ctrl_c(tmp_path):
     assert f"viewer: http://127.0.0.1:{port}" in text or f"127.0.0.1:{port}" in text
     assert os.waitstatus_to_exitcode(status) == 0
     time.sleep(0.5)
-    assert _processes_mentioning(f"--port {port}") == []
+    assert processes_mentioning(f"--port {port}") == []
