@@ -61,13 +61,20 @@ def _serve(args: argparse.Namespace) -> Any:
     return server
 
 
-def _wait(stop: threading.Event, viewer: Any) -> None:
+def _wait(stop: threading.Event, viewer: Any, server: Any) -> None:
+    """Serve until SIGINT/SIGTERM, then report the viewer's update rate and stop viser."""
+
     def on_signal(*_: Any) -> None:
         stop.set()
 
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
-    viewer.run(stop)
+    try:
+        viewer.run(stop)
+    finally:
+        print(f"viewer: {viewer.stats.summary()}", file=sys.stderr)
+        with contextlib.suppress(Exception):
+            server.stop()
 
 
 def main(args: argparse.Namespace) -> int:
@@ -100,12 +107,7 @@ def main(args: argparse.Namespace) -> int:
             speed=args.speed,
             rate_hz=args.rate,
         )
-        try:
-            _wait(stop, viewer)
-        finally:
-            print(f"viewer: {viewer.stats.summary()}", file=sys.stderr)
-            with contextlib.suppress(Exception):
-                server.stop()
+        _wait(stop, viewer, server)
         return 0
 
     import zenoh
@@ -126,10 +128,5 @@ def main(args: argparse.Namespace) -> int:
             live=live,
             rate_hz=args.rate,
         )
-        try:
-            _wait(stop, viewer)
-        finally:
-            print(f"viewer: {viewer.stats.summary()}", file=sys.stderr)
-            with contextlib.suppress(Exception):
-                server.stop()
+        _wait(stop, viewer, server)
     return 0
