@@ -319,8 +319,9 @@ class WorldNode:
             for i, n in enumerate(self.names):
                 msg = scan_msg(captured, n, scans[i], **self._scan_args)
                 self._pub[(n, "scan")].put_bytes(encode(msg))
+        poses = self.sim.poses()
         for i, n in enumerate(self.names):
-            x, y, th = self.sim.poses()[i]
+            x, y, th = poses[i]
             self._pub[(n, "pose")].put(pose_msg(t, "world", x, y, th))
         return stamp
 
