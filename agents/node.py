@@ -52,7 +52,6 @@ from schemas.messages import (
 )
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
-AGENT_TOKEN = "agent"
 #: a scan this much older than the newest observation (ns) still belongs to the same run
 SCAN_SLACK_NS = 1_000_000_000
 #: recent poses kept (by stamp) to find where a delayed scan was taken
@@ -138,7 +137,7 @@ class AgentNode:
             for topic in ("scan", "pose", "goal")
         ]
         # Declared last: once the world sees the token, the subscriptions above exist.
-        self._token = session.liveliness().declare_token(f"{prefix}/{robot}/{AGENT_TOKEN}")
+        self._token = session.liveliness().declare_token(keys.agent_token_key(prefix, robot))
 
     def _drop(self, kind: str, exc: Exception) -> None:
         self.dropped[kind] = self.dropped.get(kind, 0) + 1

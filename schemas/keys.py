@@ -94,6 +94,15 @@ def robot_key(prefix: str, robot: str, topic: str) -> str:
     return f"{validate_prefix(prefix)}/{validate_robot_name(robot)}/{topic}"
 
 
+#: the liveliness token an agent holds while it runs: ``<prefix>/<robot>/agent``
+AGENT_TOKEN = "agent"
+
+
+def agent_token_key(prefix: str, robot: str) -> str:
+    """The liveliness key of ``robot``'s agent; ``robot`` "*" gives every agent's."""
+    return f"{prefix}/{robot}/{AGENT_TOKEN}"
+
+
 def world_key(prefix: str, topic: str) -> str:
     """``<prefix>/world/<topic>`` for one of ``WORLD_TOPICS``."""
     if topic not in WORLD_TOPICS:

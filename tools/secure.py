@@ -56,7 +56,6 @@ DECLARE_SUBSCRIBER = "declare_subscriber"
 LIVELINESS_TOKEN = "liveliness_token"
 DECLARE_LIVELINESS_SUBSCRIBER = "declare_liveliness_subscriber"
 #: the liveliness token chunk of an agent (``<prefix>/<robot>/agent``)
-AGENT_TOKEN = "agent"
 _OBSERVATIONS = ("scan", "pose", "goal")
 _COMMANDS = ("cmd_vel", "filter")
 
@@ -129,8 +128,8 @@ def role_grants(
             | grants(EGRESS, PUT, per_robot(("cmd_vel", "goal", "filter")))
             # the world publishes to everyone's subscriptions (agents, recorder, viewer)
             | grants(EGRESS, DECLARE_SUBSCRIBER, [everything])
-            | grants(INGRESS, DECLARE_LIVELINESS_SUBSCRIBER, [f"{p}/*/{AGENT_TOKEN}"])
-            | grants(EGRESS, LIVELINESS_TOKEN, [f"{p}/{r}/{AGENT_TOKEN}" for r in robots])
+            | grants(INGRESS, DECLARE_LIVELINESS_SUBSCRIBER, [keys.agent_token_key(p, "*")])
+            | grants(EGRESS, LIVELINESS_TOKEN, [keys.agent_token_key(p, r) for r in robots])
         ),
         "recorder": grants(INGRESS, DECLARE_SUBSCRIBER, [everything])
         | grants(EGRESS, PUT, [everything]),
@@ -153,7 +152,7 @@ def role_grants(
             | grants(
                 EGRESS, DECLARE_SUBSCRIBER, [wildcard["cmd_vel"], wildcard["filter"], *own_cmd]
             )
-            | grants(INGRESS, LIVELINESS_TOKEN, [f"{p}/{r}/{AGENT_TOKEN}"])
+            | grants(INGRESS, LIVELINESS_TOKEN, [keys.agent_token_key(p, r)])
         )
     return out
 

@@ -48,17 +48,10 @@ from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
 
-#: the liveliness token each agent declares, relative to its robot namespace
-AGENT_TOKEN = "agent"
 #: a robot away from its goal slower than this (m/s) for STILL_FOR s is deadlocked
 STILL_SPEED, STILL_FOR = 0.01, 5.0
 #: default wall-clock timeouts (s) of the two clocks
 DEFAULT_TIMEOUT = {"lockstep": 2.0, "realtime": 0.5}
-
-
-def agent_token_key(prefix: str, robot: str) -> str:
-    """The liveliness key of ``robot``'s agent: ``<prefix>/<robot>/agent``."""
-    return f"{prefix}/{robot}/{AGENT_TOKEN}"
 
 
 def static_map_msg(scenario: Scenario, stamp_s: float) -> StaticMap:
@@ -156,7 +149,7 @@ class WorldNode:
         self.inbox.subscribe(session, keys.all_robots_key(prefix, "goal"), "goal")
         self.inbox.subscribe(session, keys.all_robots_key(prefix, "filter"), "filter")
         self._liveliness = session.liveliness().declare_subscriber(
-            f"{prefix}/*/{AGENT_TOKEN}", self._on_liveliness, history=True
+            keys.agent_token_key(prefix, "*"), self._on_liveliness, history=True
         )
         self._cmd_for: dict[str, tuple[int, int]] = {}
         self._cmds = np.zeros((len(self.names), 2))
