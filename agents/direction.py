@@ -36,18 +36,28 @@ from agents.circulation import _unit
 
 @dataclass(frozen=True)
 class PolicyConfig:
-    """Numbers of the ce-cbf circulation policy (see the module docstring).
+    """Numbers of the ce-cbf additions (see the module docstring and docs/filter.md).
 
     Attributes:
         tie: ``|t| <= tie |u_nom|`` counts as head-on (dimensionless).
         stall: a hold that has not brought the robot ``progress`` m closer to its goal
             than its closest approach for ``stall * 2**escapes`` s ends (s).
         progress: what counts as a new closest approach (m).
+        release_fraction: a hold also ends once ``d < (1 - release_fraction) d0``, so
+            that holds begun within eps_d of the goal can end by progress too.
+        sight_margin: margin (m) added to the robot radius for the straight-way test
+            (:func:`agents.line_of_sight.way_is_clear`).
+        climb: when no input meets the CBF row, raise h at this fraction of the
+            fastest rate the input box allows, as close to u_nom as possible
+            (:mod:`agents.filter`, status ``"climb"``).
     """
 
     tie: float = 0.2
-    stall: float = 8.0
+    stall: float = 16.0
     progress: float = 0.05
+    release_fraction: float = 0.5
+    sight_margin: float = 0.05
+    climb: float = 0.25
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -98,6 +108,8 @@ def policy_step(
     dt: float,
     hold_release: float,
     hold_threshold: float,
+    goal_in_view: bool = False,
+    way_ahead_clear: bool = False,
     config: PolicyConfig = DEFAULT_CONFIG,
 ) -> tuple[PolicyState, float]:
     """One step of the policy: the new state and the k_cir to use.
@@ -109,11 +121,21 @@ def policy_step(
         unom, grad: u_nom (m/s) and grad h (1/m) now.
         dt: time since the previous step (s).
         hold_release: eps_d (m); hold_threshold: 1 - eps_c.
+        goal_in_view: the goal is within LiDAR range and no return lies on the
+            straight way to it (:func:`agents.line_of_sight.way_is_clear`): no hold.
+        way_ahead_clear: the part of that way within LiDAR range is free: a hold
+            ends if the robot is no farther from its goal than where the hold began.
     """
     d = goal_distance
     escapes = state.escapes
+    if goal_in_view:
+        picked = pick_sign(*unom, *grad, tie=config.tie)
+        return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
-        released = d < state.d0 - hold_release
+        d0 = state.d0
+        released = d < d0 - min(hold_release, config.release_fraction * d0) or (
+            way_ahead_clear and d <= d0
+        )
         if released:
             escapes = 0
         best, stalled = state.best, state.stalled + dt
@@ -123,8 +145,8 @@ def policy_step(
             released = True
             escapes += 1
         if not released:
-            return PolicyState(True, state.d0, state.sign, best, stalled, escapes), 1.0
-        state = PolicyState(False, state.d0, state.sign, escapes=escapes)
+            return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
+        state = PolicyState(False, d0, state.sign, escapes=escapes)
     if k_cir_free > hold_threshold:
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1

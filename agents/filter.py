@@ -20,8 +20,9 @@ Statuses in :attr:`StepRecord.status`: ``"solved"``, ``"no_obstacle"``,
 ``"infeasible_kept_previous"`` (the QP had no solution: the previous step's u is
 applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``; and for
 ``ce-cbf`` instead of the infeasible one: ``"solved_without_circulation"`` (the QP
-without its circulation row) and ``"steepest_ascent"`` (no input meets the CBF row
-either: the bounded input that raises h fastest).
+without its circulation row), ``"climb"`` (no input meets the CBF row either: the input
+closest to u_nom that raises h at a quarter of the fastest rate the bounds allow) and
+``"steepest_ascent"`` (the bounded input that raises h fastest, should that QP fail).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from agents.circulation import (
     status_bound,
 )
 from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step
+from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.qp import CbfQp
@@ -301,6 +303,17 @@ class SafetyFilter:
                 k_free = circulation_coefficient(
                     unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
                 )
+                cfg = self.policy_config
+                # The straight way to the goal, as far as the LiDAR sees it.
+                reach = p.robot_radius + cfg.sight_margin
+                ahead = way_is_clear(
+                    directions * reading.ranges,
+                    complex(px - sx, py - sy),
+                    complex(gxg - sx, gyg - sy),
+                    clearance=reach,
+                    max_range=self.max_range,
+                    partial=True,
+                )
                 self.policy_state, k_cir = policy_step(
                     self.policy_state,
                     k_cir_free=k_free,
@@ -310,7 +323,9 @@ class SafetyFilter:
                     dt=STEP_PERIOD,
                     hold_release=p.hold_release,
                     hold_threshold=p.hold_threshold,
-                    config=self.policy_config,
+                    goal_in_view=ahead and dist + reach <= self.max_range,
+                    way_ahead_clear=ahead,
+                    config=cfg,
                 )
                 state = HoldState(self.policy_state.hold, self.policy_state.d0)
                 theta_cir = self.policy_state.sign * (math.pi / 2.0)
@@ -338,15 +353,22 @@ class SafetyFilter:
             qp_solver = res.solver
             status = "solved"
             if not res.feasible and spec.policy:
-                # Safety before circulation: drop the circulation row; with the CBF
-                # row alone still infeasible, climb h as fast as the bounds allow.
+                # Safety before circulation: drop the circulation row. With the CBF row
+                # alone still infeasible (h too far below c for the input box), raise h
+                # at a fraction of the fastest rate the box allows, closest to u_nom;
+                # if even that fails numerically, the input that raises h fastest.
                 res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, None, k_sts)
                 iterations += res.iterations
                 status = "solved_without_circulation"
                 if not res.feasible:
                     bnd = self._qp.bound
-                    res = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
-                    status = "steepest_ascent"
+                    rate = self.policy_config.climb * bnd * (abs(ghx) + abs(ghy))
+                    res = self._qp.solve((unx, uny), (ghx, ghy), rate, None, k_sts)
+                    iterations += res.iterations
+                    status = "climb"
+                    if not res.feasible:
+                        res = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
+                        status = "steepest_ascent"
             if res.feasible:
                 ux, uy = res.ux, res.uy
             else:

@@ -40,6 +40,8 @@ CASES = [
     ("doorway", 0),  # paper: orbits a corner of its room in a hold
     ("trap-random", 9),  # paper: stands still in front of an L
     ("trap-random", 10),  # paper: orbits
+    ("swap-12", 1),  # paper: bodies overlap; earlier default: a hold begun near the goal
+    ("corridor-headon", 1),  # paper and earlier default: both robots turn back, forever
 ]
 
 
@@ -56,6 +58,8 @@ def test_the_published_filter_fails_those_scenes(family, seed):
     assert run(family, seed, "ce-cbf-paper")["all_reached_at"] is None
 
 
-def test_the_default_filter_still_escapes_the_paper_trap():
+def test_the_default_filter_escapes_the_paper_trap_as_fast_as_the_published_one():
     summary = run("nonconvex-paper", 0, "ce-cbf")
-    assert summary["all_reached_at"] is not None and summary["contacts"] == 0
+    assert summary["contacts"] == 0
+    # published: 28.8-29.2 s; ce-cbf-paper here 30.4 s (the input bounds hold in free space)
+    assert summary["all_reached_at"] is not None and summary["all_reached_at"] < 31.0

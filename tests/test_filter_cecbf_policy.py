@@ -11,13 +11,14 @@ from agents.circulation import circulation_direction
 from agents.direction import DEFAULT_CONFIG, PolicyState, pick_sign, policy_step
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
+from agents.qp import solve_exact
 
 TIE = DEFAULT_CONFIG.tie
 STEP = 0.02
 HOLDING = PolicyState(True, 1.0, 1, 1.0, 0.0, 0)
 
 
-def step(state, *, k=1.0, d=1.0, unom=(0.2, 0.0), grad=(-1.0, 0.0)):
+def step(state, *, k=1.0, d=1.0, unom=(0.2, 0.0), grad=(-1.0, 0.0), view=False, ahead=False):
     return policy_step(
         state,
         k_cir_free=k,
@@ -27,6 +28,8 @@ def step(state, *, k=1.0, d=1.0, unom=(0.2, 0.0), grad=(-1.0, 0.0)):
         dt=STEP,
         hold_release=0.3,
         hold_threshold=0.99,
+        goal_in_view=view,
+        way_ahead_clear=ahead or view,
     )
 
 
@@ -107,6 +110,36 @@ def test_approaching_the_goal_restarts_the_stall_clock():
     assert (state.hold, state.stalled, state.best) == (True, 0.0, 0.9)
 
 
+def test_a_hold_begun_within_eps_d_of_the_goal_ends_halfway_there():
+    near = PolicyState(True, 0.25, 1, 0.25, 0.0, 0)  # published: needs d < -0.05
+    assert step(near, k=-1.0, d=0.13)[0].hold
+    assert not step(near, k=-1.0, d=0.12)[0].hold
+
+
+def test_far_from_the_goal_the_published_release_distance_holds():
+    assert step(HOLDING, k=-1.0, d=0.71)[0].hold
+    assert not step(HOLDING, k=-1.0, d=0.69)[0].hold
+
+
+def test_no_hold_starts_while_the_goal_is_in_view():
+    state, k = step(PolicyState(), k=0.999, d=0.3, view=True)
+    assert (state.hold, k) == (False, 0.999)
+
+
+def test_a_hold_ends_when_the_goal_comes_into_view():
+    assert not step(HOLDING, k=-1.0, d=0.3, view=True)[0].hold
+
+
+def test_a_clear_way_ahead_ends_a_hold_no_farther_from_the_goal_than_its_start():
+    assert not step(HOLDING, k=-1.0, d=0.95, ahead=True)[0].hold
+
+
+def test_a_clear_way_ahead_keeps_a_hold_that_took_the_robot_away_from_its_goal():
+    # backing out of a trap: the way ahead looks free, but leads back in
+    state, k = step(HOLDING, k=-1.0, d=1.2, ahead=True)
+    assert (state.hold, k) == (True, 1.0)
+
+
 def test_progress_forgets_earlier_stalls():
     state, _ = step(PolicyState(True, 1.0, -1, 1.0, 0.0, 3), k=0.0, d=0.6)
     assert state.escapes == 0
@@ -151,12 +184,28 @@ def test_the_default_filter_never_stands_still_away_from_its_goal(
     assert math.hypot(*rec.u) > 1e-3
 
 
-def test_an_infeasible_qp_falls_back_to_the_safest_input():
+def test_when_no_input_meets_the_cbf_row_h_still_rises_at_a_quarter_of_the_best_rate():
     # a wall of returns all around at 0.12 m: no input meets the CBF row
-    filt = SafetyFilter(FilterParams())
+    params = FilterParams()
+    filt = SafetyFilter(params)
     rec = filt.step(np.full(360, 0.12, dtype=np.float32), (0.0, 0.0, 0.0), (1.0, 0.0))[1]
-    assert rec.status in ("solved_without_circulation", "steepest_ascent")
-    assert np.all(np.isfinite(rec.u))
+    best = params.input_bound * np.abs(rec.grad_h).sum()
+    assert rec.status == "climb"
+    assert rec.grad_h @ rec.u >= DEFAULT_CONFIG.climb * best - 1e-9
+    assert np.all(np.abs(rec.u) <= params.input_bound + 1e-12)
+
+
+def test_the_climb_is_the_input_closest_to_u_nom_that_raises_h_at_that_rate():
+    params = FilterParams()
+    filt = SafetyFilter(params)
+    ranges = np.full(360, 0.12, dtype=np.float32)
+    ranges[:40] = 0.14  # an uneven room: grad h is not zero
+    rec = filt.step(ranges, (0.0, 0.0, 0.0), (1.0, 0.0))[1]
+    gx, gy = rec.grad_h
+    rate = DEFAULT_CONFIG.climb * params.input_bound * (abs(gx) + abs(gy))
+    expected = solve_exact(tuple(rec.u_nom), [(gx, gy, rate)], box=params.input_bound)
+    assert rec.status == "climb"
+    assert rec.u == pytest.approx(expected, abs=1e-6)
 
 
 @pytest.mark.parametrize("variant", ["ce-cbf-paper", "circulation", "cbf-qp"])
