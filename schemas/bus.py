@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import queue
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -77,15 +78,28 @@ class Inbox:
         self._q: queue.SimpleQueue[Received] = queue.SimpleQueue()
         self._subs: list[zenoh.Subscriber] = []
 
-    def subscribe(self, session: zenoh.Session, key_expr: str, tag: str) -> None:
-        """Queue every sample on ``key_expr`` under ``tag``."""
+    def subscribe(
+        self,
+        session: zenoh.Session,
+        key_expr: str,
+        tag: str,
+        *,
+        wake: Callable[[], None] | None = None,
+    ) -> None:
+        """Queue every sample on ``key_expr`` under ``tag``; call ``wake()`` after each."""
 
         def on_sample(sample: zenoh.Sample) -> None:
             self._q.put(
                 Received(tag, str(sample.key_expr), sample.payload.to_bytes(), seq_of(sample))
             )
+            if wake is not None:
+                wake()
 
         self._subs.append(session.declare_subscriber(key_expr, on_sample))
+
+    def put(self, item: Received) -> None:
+        """Queue ``item`` as if it had arrived (e.g. a liveliness change)."""
+        self._q.put(item)
 
     def get(self, timeout: float | None = None) -> Received | None:
         """The next sample, or None after ``timeout`` seconds without one."""
@@ -93,6 +107,17 @@ class Inbox:
             return self._q.get(timeout=timeout)
         except queue.Empty:
             return None
+
+    def get_nowait(self) -> Received | None:
+        """The next sample if one is queued, else None."""
+        try:
+            return self._q.get_nowait()
+        except queue.Empty:
+            return None
+
+    def empty(self) -> bool:
+        """True when nothing is queued."""
+        return self._q.empty()
 
     def close(self) -> None:
         """Undeclare every subscription (the session's ``with`` also does this)."""

@@ -144,14 +144,24 @@ class WorldNode:
                 self._pub[(n, topic)] = SeqPublisher(session, keys.robot_key(prefix, n, topic))
         for topic in ("clock", "events", "map"):
             self._pub[("world", topic)] = SeqPublisher(session, keys.world_key(prefix, topic))
+        # Commands and filter records are taken in Zenoh's callback threads (under _cond):
+        # the loop wakes once per tick, when the last awaited command is in, not once per
+        # message. Goals and liveliness change the sim or the waited-for set, so they go
+        # through the inbox to the loop's thread, which _cond wakes.
+        self._cond = threading.Condition()
+        self._stamp: tuple[int, int] | None = None  # the tick whose commands are awaited
+        self._pending: set[str] = set()
+        # "<prefix>/<robot>" -> robot, to find a message's robot without parsing its key
+        self._robot_at = {keys.robot_key(prefix, n, "goal")[: -len("/goal")]: n for n in self.names}
         self.inbox = Inbox()
-        self.inbox.subscribe(session, keys.all_robots_key(prefix, "cmd_vel"), "cmd")
-        self.inbox.subscribe(session, keys.all_robots_key(prefix, "goal"), "goal")
-        self.inbox.subscribe(session, keys.all_robots_key(prefix, "filter"), "filter")
+        self.inbox.subscribe(session, keys.all_robots_key(prefix, "goal"), "goal", wake=self._wake)
+        self._subs = [
+            session.declare_subscriber(keys.all_robots_key(prefix, topic), self._taker(tag))
+            for topic, tag in (("cmd_vel", "cmd"), ("filter", "filter"))
+        ]
         self._liveliness = session.liveliness().declare_subscriber(
             keys.agent_token_key(prefix, "*"), self._on_liveliness, history=True
         )
-        self._cmd_for: dict[str, tuple[int, int]] = {}
         self._cmds = np.zeros((len(self.names), 2))
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
@@ -177,7 +187,33 @@ class WorldNode:
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         robot = str(sample.key_expr).split("/")[-2]
         tag = "alive" if sample.kind == zenoh.SampleKind.PUT else "lost"
-        self.inbox._q.put(Received(tag, str(sample.key_expr), robot.encode(), None))
+        self.inbox.put(Received(tag, str(sample.key_expr), robot.encode(), None))
+        self._wake()
+
+    def _wake(self) -> None:
+        """Wake the loop waiting in :meth:`_await_commands` (an inbox item is there)."""
+        with self._cond:
+            self._cond.notify()
+
+    def _taker(self, tag: str) -> Callable[[zenoh.Sample], None]:
+        """A callback handling ``tag`` samples in Zenoh's thread, for the tick awaited."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            item = Received(tag, str(sample.key_expr), sample.payload.to_bytes(), None)
+            with self._cond:
+                robot = self._handle(item, self._stamp)
+                if robot is not None and robot in self._pending:
+                    self._pending.discard(robot)
+                    if not self._pending:
+                        self._cond.notify()
+
+        return on_sample
+
+    def _take_inbox(self, stamp: tuple[int, int] | None) -> None:
+        """Handle every queued goal and liveliness change (in the loop's thread)."""
+        while (item := self.inbox.get_nowait()) is not None:
+            with self._cond:
+                self._handle(item, stamp)
 
     def _warn_once(self, kind: str, message: str) -> None:
         if kind not in self._warned:
@@ -185,11 +221,8 @@ class WorldNode:
             print(f"world: {message} (further ones are counted, not printed)", file=sys.stderr)
 
     def _robot_of(self, item: Received) -> str | None:
-        try:
-            robot, _ = keys.parse_key(self.prefix, item.key)
-        except ValueError:
-            return None
-        return robot if robot in self.book else None
+        """The robot of ``<prefix>/<robot>/<topic>`` (a dict look-up: no parsing per message)."""
+        return self._robot_at.get(item.key.rpartition("/")[0])
 
     def _handle(self, item: Received, stamp: tuple[int, int] | None) -> str | None:
         """Apply one input; return the robot name when it is a command answering ``stamp``."""
@@ -335,7 +368,8 @@ class WorldNode:
                 last_static = now
             item = self.inbox.get(timeout=min(0.02, deadline - now))
             if item is not None:
-                self._handle(item, None)
+                with self._cond:
+                    self._handle(item, None)
         # Let the agents' subscriptions settle at the router before tick 0.
         self.publish_static()
 
@@ -422,28 +456,42 @@ class WorldNode:
         self._end_stamp = _stamp_key(self.publish_observations())
         self._drain(0.2)
         self.wall_s = time.monotonic() - t0
-        summary = self.summary()
+        with self._cond:  # late records may still be arriving on Zenoh's threads
+            summary = self.summary()
         self._event("run_finished", detail=json.dumps(summary))
         return summary
 
     def _lockstep_tick(self, timeout: float) -> None:
-        stamp = _stamp_key(self.publish_observations())
-        self._cmds[:] = 0.0
-        pending = {n for n in self.names if self.ready(n)}
-        deadline = time.monotonic() + timeout
-        while pending:
-            left = deadline - time.monotonic()
-            item = self.inbox.get(timeout=max(left, 0.0)) if left > 0 else None
-            if item is None:
-                for n in pending:
-                    self.book[n].timeouts += 1
-                self._warn_once("timeout", f"no command within {timeout} s from {sorted(pending)}")
-                break
-            robot = self._handle(item, stamp)
-            if robot is not None:
-                pending.discard(robot)
-            pending = {n for n in pending if self.book[n].live}
+        self._take_inbox(None)
+        stamp = _stamp_key(Time.from_sec(self.sim.time))
+        with self._cond:  # awaited before anything is published: no answer comes too early
+            self._cmds[:] = 0.0
+            self._pending = {n for n in self.names if self.ready(n)}
+            self._stamp = stamp
+        self.publish_observations()
+        self._await_commands(stamp, time.monotonic() + timeout, timeout)
         self._step()
+
+    def _await_commands(self, stamp: tuple[int, int], deadline: float, timeout: float) -> None:
+        """Sleep until every awaited robot answered ``stamp``, its agent left, or ``deadline``."""
+        while True:
+            self._take_inbox(stamp)
+            with self._cond:
+                self._pending = {n for n in self._pending if self.book[n].live}
+                if not self._pending:
+                    break
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    for n in self._pending:
+                        self.book[n].timeouts += 1
+                    missing = sorted(self._pending)
+                    self._warn_once("timeout", f"no command within {timeout} s from {missing}")
+                    break
+                if self.inbox.empty():
+                    self._cond.wait(left)
+        with self._cond:
+            self._stamp = None
+            self._pending = set()
 
     def _realtime_tick(self, start_wall: float, timeout: float) -> None:
         self.publish_observations()
@@ -454,7 +502,8 @@ class WorldNode:
                 break
             item = self.inbox.get(timeout=left)
             if item is not None:
-                self._handle(item, None)
+                with self._cond:
+                    self._handle(item, None)
         now = time.monotonic()
         for n, b in self.book.items():
             fresh = b.live and now - b.last_cmd_wall <= timeout
@@ -467,7 +516,8 @@ class WorldNode:
         while (left := end - time.monotonic()) > 0:
             item = self.inbox.get(timeout=left)
             if item is not None:
-                self._handle(item, None)
+                with self._cond:
+                    self._handle(item, None)
 
     # ---- results --------------------------------------------------------------------
 
