@@ -13,6 +13,8 @@ import math
 import struct
 from dataclasses import dataclass
 
+import numpy as np
+
 from schemas.codec import DecodeError
 
 FILTER, POSE = "zencbf_msgs/msg/FilterRecord", "geometry_msgs/msg/PoseStamped"
@@ -104,3 +106,82 @@ def peek_pose_xy(data: bytes) -> tuple[float, float, float]:
     except struct.error as exc:
         raise DecodeError(POSE, "", len(data), str(exc)) from None
     return sec + nsec * 1e-9, x, y
+
+
+_POSE_FIELDS = struct.Struct("<7d")  # position x, y, z; orientation x, y, z, w
+_SCAN_FIELDS = struct.Struct("<7fI")  # angle_min ... range_max, then the ranges count
+_TWIST_FIELDS = struct.Struct("<6d")  # linear x, y, z; angular x, y, z
+SCAN, TWIST = "sensor_msgs/msg/LaserScan", "geometry_msgs/msg/TwistStamped"
+
+
+def _header_end(data: bytes) -> int:
+    """Position past a header's frame_id, checked as the full decoder checks it."""
+    (n,) = _U32.unpack_from(data, 12)
+    if n > len(data) - 16:
+        raise struct.error(f"header.frame_id of {n} bytes does not fit")
+    if n:
+        if data[15 + n] != 0:
+            raise struct.error("header.frame_id is not NUL-terminated")
+        bytes(data[16 : 15 + n]).decode("utf-8")
+    return 16 + n
+
+
+def peek_pose(data: bytes) -> tuple[int, int, float, float, float]:
+    """``(sec, nanosec, x m, y m, yaw rad)`` of a CDR ``PoseStamped``.
+
+    The yaw is :func:`schemas.helpers.yaw_of` of the quaternion, bit for bit.
+
+    Raises:
+        DecodeError: where the full decoder would.
+    """
+    if data[:2] != _CDR_LE:
+        raise DecodeError(POSE, "", 0, "not a little-endian CDR payload")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        x, y, _, qx, qy, qz, qw = _POSE_FIELDS.unpack_from(data, _aligned(_header_end(data), 8))
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise DecodeError(POSE, "", len(data), str(exc)) from None
+    return sec, nsec, x, y, math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def peek_scan(data: bytes) -> tuple[int, int, float, np.ndarray]:
+    """``(sec, nanosec, scan_time s, ranges)`` of a CDR ``LaserScan``.
+
+    ``ranges``: a float32 array of shape (n_rays,) (m), a copy the caller may keep.
+
+    Raises:
+        DecodeError: where the full decoder would (the intensities are checked, not read).
+    """
+    if data[:2] != _CDR_LE:
+        raise DecodeError(SCAN, "", 0, "not a little-endian CDR payload")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        pos = _aligned(_header_end(data), 4)
+        *fields, n = _SCAN_FIELDS.unpack_from(data, pos)
+        pos += _SCAN_FIELDS.size
+        if n * 4 > len(data) - pos:
+            raise struct.error(f"{n} ranges do not fit in the {len(data) - pos} bytes left")
+        ranges = np.frombuffer(data, "<f4", n, pos).copy()
+        pos += 4 * n
+        (n_int,) = _U32.unpack_from(data, pos)
+        if n_int * 4 > len(data) - pos - 4:
+            raise struct.error(f"{n_int} intensities do not fit in the bytes left")
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise DecodeError(SCAN, "", len(data), str(exc)) from None
+    return sec, nsec, fields[4], ranges
+
+
+def peek_twist(data: bytes) -> tuple[int, int, float, float]:
+    """``(sec, nanosec, v m/s, omega rad/s)`` of a CDR ``TwistStamped`` (linear.x, angular.z).
+
+    Raises:
+        DecodeError: where the full decoder would.
+    """
+    if data[:2] != _CDR_LE:
+        raise DecodeError(TWIST, "", 0, "not a little-endian CDR payload")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        v, _, _, _, _, w = _TWIST_FIELDS.unpack_from(data, _aligned(_header_end(data), 8))
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise DecodeError(TWIST, "", len(data), str(exc)) from None
+    return sec, nsec, v, w

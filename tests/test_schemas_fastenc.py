@@ -1,0 +1,60 @@
+"""The hot-path encoders write exactly the bytes of the generic encoder."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from schemas.codec import encode
+from schemas.fastenc import PoseEncoder, ScanEncoder, TwistEncoder
+from schemas.helpers import pose_msg, scan_msg, twist_msg
+from schemas.messages import Header, Time
+from schemas.strategies import TEXT
+
+STAMPS = st.floats(0.0, 2e9)
+ANY = st.floats(allow_nan=True, allow_infinity=True)
+
+
+@settings(max_examples=300, deadline=None)
+@given(TEXT, STAMPS, ANY, ANY, st.floats(-1e6, 1e6))
+def test_pose_bytes_equal_the_encoded_pose_msg(frame, t, x, y, theta):
+    got = PoseEncoder(frame).encode(Time.from_sec(t), x, y, theta)
+    assert got == encode(pose_msg(t, frame, x, y, theta))
+
+
+@settings(max_examples=300, deadline=None)
+@given(TEXT, STAMPS, ANY, ANY)
+def test_twist_bytes_equal_the_encoded_command(frame, t, v, omega):
+    msg = twist_msg(0.0, frame, v, omega)
+    msg.header = Header(Time.from_sec(t), frame)
+    assert TwistEncoder(frame).encode(Time.from_sec(t), v, omega) == encode(msg)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    TEXT,
+    STAMPS,
+    st.lists(st.floats(width=32), max_size=400),
+    st.floats(-4.0, 4.0),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 10.0),
+    st.floats(0.0, 1.0),
+)
+def test_scan_bytes_equal_the_encoded_scan_msg(frame, t, ranges, a0, da, r_max, period):
+    geometry = dict(angle_min=a0, angle_increment=da, range_min=0.0, range_max=r_max)
+    r = np.array(ranges, dtype=np.float64)
+    got = ScanEncoder(frame, **geometry, scan_time=period).encode(Time.from_sec(t), r)
+    assert got == encode(scan_msg(t, frame, r, **geometry, scan_time=period))
+
+
+def test_a_frame_with_a_nul_is_refused():
+    with pytest.raises(ValueError, match="NUL"):
+        PoseEncoder("tb\0")
+
+
+def test_scan_ranges_must_be_one_dimensional():
+    enc = ScanEncoder("tb0", angle_min=0.0, angle_increment=0.1, range_min=0.0, range_max=1.0)
+    with pytest.raises(ValueError, match="shape"):
+        enc.encode(Time(), np.zeros((2, 3)))
