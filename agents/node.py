@@ -40,16 +40,17 @@ from agents.params import FilterParams, ParamError
 from schemas import keys
 from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
-from schemas.helpers import point_xy, pose_xy_yaw, twist_msg
+from schemas.helpers import point_xy
 from schemas.messages import (
     FilterRecord,
     Header,
-    LaserScan,
     PointStamped,
-    PoseStamped,
     Time,
+    Twist,
     TwistStamped,
+    Vector3,
 )
+from schemas.peek import peek_pose, peek_scan
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
@@ -116,7 +117,7 @@ class AgentNode:
         self._scan_ns: int | None = None
         self._scan_period_ns = 0
         self._scan_pose: tuple[float, float, float] | None = None
-        self._pose_msg: PoseStamped | None = None
+        self._pose_msg: tuple[Time, tuple[float, float, float]] | None = None  # (stamp, pose)
         self._latest_ns: int | None = None
         self._pose_hist: dict[int, tuple[float, float, float]] = {}
         self._last_stamp = Time()
@@ -154,22 +155,23 @@ class AgentNode:
         """Take one input; answer the waiting pose as soon as what it needs is there."""
         try:
             if tag == "scan":
-                msg = decode(LaserScan, payload)
-                t_ns = _ns(msg.header.stamp)
+                # Read in place: the stamp, the period and the ranges are all the agent uses.
+                sec, nsec, scan_time, ranges = peek_scan(payload)
+                t_ns = sec * 1_000_000_000 + nsec
                 self._check_clock(t_ns, slack_ns=SCAN_SLACK_NS)
                 if self._scan_ns is None or t_ns > self._scan_ns:
-                    self._scan, self._scan_ns = msg.ranges, t_ns
+                    self._scan, self._scan_ns = ranges, t_ns
                     self._scan_pose = None
-                    if msg.scan_time > 0 and math.isfinite(msg.scan_time):
-                        self._scan_period_ns = int(round(msg.scan_time * 1e9))
+                    if scan_time > 0 and math.isfinite(scan_time):
+                        self._scan_period_ns = int(round(scan_time * 1e9))
             elif tag == "goal":
                 xy = point_xy(decode(PointStamped, payload))
                 if all(math.isfinite(c) for c in xy):
                     self.goal = xy
             elif tag == "pose":
-                msg = decode(PoseStamped, payload)
-                self._check_clock(_ns(msg.header.stamp), slack_ns=0)
-                self._pose_msg = msg  # only the newest pose is answered
+                sec, nsec, x, y, yaw = peek_pose(payload)
+                self._check_clock(sec * 1_000_000_000 + nsec, slack_ns=0)
+                self._pose_msg = (Time(sec, nsec), (x, y, yaw))  # only the newest is answered
                 self._pose_since = time.monotonic()
                 self._last_pose_wall = self._pose_since
                 if self._world_missing:
@@ -216,17 +218,16 @@ class AgentNode:
         return None
 
     def _try_answer(self, *, force: bool = False) -> None:
-        msg = self._pose_msg
-        if msg is None:
+        if self._pose_msg is None:
             return
-        stamp = msg.header.stamp
-        lacking = self._waiting_for(_ns(stamp))
+        stamp, pose = self._pose_msg
+        t_ns = _ns(stamp)
+        lacking = self._waiting_for(t_ns)
         if lacking not in (None, "first scan") and not force:
             return
         self._pose_msg = None
         self._last_stamp = stamp
-        pose = pose_xy_yaw(msg)
-        self._pose_hist[_ns(stamp)] = pose
+        self._pose_hist[t_ns] = pose
         while len(self._pose_hist) > POSE_HISTORY:
             del self._pose_hist[next(iter(self._pose_hist))]
         if self._scan_ns is not None and self._scan_pose is None:
@@ -253,9 +254,11 @@ class AgentNode:
         self.steps += 1
 
     def _twist(self, stamp: Time, v: float, omega: float) -> TwistStamped:
-        msg = twist_msg(0.0, self.robot, v, omega)
-        msg.header = Header(stamp=stamp, frame_id=self.robot)
-        return msg
+        """The unicycle command (v m/s, omega rad/s) answering the observation ``stamp``."""
+        return TwistStamped(
+            Header(stamp, self.robot),
+            Twist(Vector3(float(v), 0.0, 0.0), Vector3(0.0, 0.0, float(omega))),
+        )
 
     def _on(self, tag: str):
         def on_sample(sample: zenoh.Sample) -> None:

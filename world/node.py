@@ -40,10 +40,11 @@ import zenoh
 
 from schemas import keys
 from schemas.bus import Inbox, Received, SeqPublisher
-from schemas.codec import DecodeError, decode, encode
-from schemas.helpers import clock_msg, header, point_msg, point_xy, pose_msg, scan_msg
-from schemas.messages import PointStamped, StaticMap, Time, TwistStamped, WorldEvent
-from schemas.peek import peek_filter
+from schemas.codec import DecodeError, decode
+from schemas.fastenc import PoseEncoder, ScanEncoder
+from schemas.helpers import clock_msg, header, point_msg, point_xy
+from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
+from schemas.peek import peek_filter, peek_twist
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
@@ -174,13 +175,19 @@ class WorldNode:
         self.wall_s = 0.0
         self.loop_s = 0.0
         lidar = scenario.lidar
-        self._scan_args = dict(
-            angle_min=0.0,
-            angle_increment=2.0 * math.pi / lidar.rays,
-            range_min=0.0,
-            range_max=lidar.range,
-            scan_time=lidar.period,
-        )
+        # Encoded without message objects: bytes as encode(scan_msg(...)), encode(pose_msg(...)).
+        self._scan_enc = [
+            ScanEncoder(
+                n,
+                angle_min=0.0,
+                angle_increment=2.0 * math.pi / lidar.rays,
+                range_min=0.0,
+                range_max=lidar.range,
+                scan_time=lidar.period,
+            )
+            for n in self.names
+        ]
+        self._pose_enc = PoseEncoder("world")
 
     # ---- inputs ---------------------------------------------------------------------
 
@@ -235,7 +242,7 @@ class WorldNode:
         book = self.book[robot]
         try:
             if item.tag == "cmd":
-                msg = decode(TwistStamped, item.payload)
+                msg = peek_twist(item.payload)  # (sec, nanosec, v, omega), read in place
             elif item.tag == "goal":
                 msg = decode(PointStamped, item.payload)
             else:
@@ -269,7 +276,7 @@ class WorldNode:
                 book.sum_u += msg.speed
                 book.sum_u_nom += msg.nominal_speed
             return None
-        v, w = float(msg.twist.linear.x), float(msg.twist.angular.z)
+        sec, nsec, v, w = msg
         if not (math.isfinite(v) and math.isfinite(w)):
             book.bad_messages += 1
             self._warn_once(
@@ -278,10 +285,10 @@ class WorldNode:
             v = w = 0.0
         book.last_cmd = (v, w)
         book.last_cmd_wall = time.monotonic()
-        sent = self._scan_sent.get(_stamp_key(msg.header.stamp))
+        sent = self._scan_sent.get((sec, nsec))
         if sent is not None:
             self._latency.append(book.last_cmd_wall - sent)
-        if stamp is not None and _stamp_key(msg.header.stamp) == stamp:
+        if stamp is not None and (sec, nsec) == stamp:
             self._cmds[self.index[robot]] = (v, w)
             return robot
         return None
@@ -340,15 +347,17 @@ class WorldNode:
             self._scan_sent[_stamp_key(stamp)] = time.monotonic()
             if len(self._scan_sent) > 256:
                 del self._scan_sent[next(iter(self._scan_sent))]
+        due = []
         while self._scan_queue and self._scan_queue[0][0] <= self.sim.tick:
             _, captured, scans = self._scan_queue.popleft()
-            for i, n in enumerate(self.names):
-                msg = scan_msg(captured, n, scans[i], **self._scan_args)
-                self._pub[(n, "scan")].put_bytes(encode(msg))
-        poses = self.sim.poses()
-        for i, n in enumerate(self.names):
-            x, y, th = poses[i]
-            self._pub[(n, "pose")].put(pose_msg(t, "world", x, y, th))
+            due.append((Time.from_sec(captured), scans))
+        # Robot by robot, its scans then its pose: an agent gets both at once (one wake-up)
+        # and starts on them while the others' observations are still going out.
+        for i, (x, y, th) in enumerate(self.sim.poses().tolist()):
+            n = self.names[i]
+            for captured_stamp, scans in due:
+                self._pub[(n, "scan")].put_bytes(self._scan_enc[i].encode(captured_stamp, scans[i]))
+            self._pub[(n, "pose")].put_bytes(self._pose_enc.encode(stamp, x, y, th))
         return stamp
 
     # ---- the loops ------------------------------------------------------------------
