@@ -24,6 +24,7 @@ so an agent can run on another host connected to the same router.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import signal
@@ -40,6 +41,7 @@ from agents.params import FilterParams, ParamError
 from schemas import keys
 from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
+from schemas.fastenc import FilterRecordEncoder
 from schemas.helpers import point_xy
 from schemas.messages import (
     FilterRecord,
@@ -129,7 +131,9 @@ class AgentNode:
         self.steps = 0
         self.dropped: dict[str, int] = {}
         self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
-        self._rec = SeqPublisher(session, keys.robot_key(prefix, robot, "filter"))
+        self._rec = SeqPublisher(
+            session, keys.robot_key(prefix, robot, "filter"), encoder=FilterRecordEncoder().encode
+        )
         # Inputs are handled right in Zenoh's callback threads, under one lock: no hand-off
         # to another thread between a pose arriving and its command leaving.
         self._lock = threading.Lock()
@@ -249,8 +253,10 @@ class AgentNode:
                 "stale", f"scan due at t={stamp.to_sec():.3f} s missing; using the last one"
             )
         (v, w), rec = self.filter.step(self._scan, pose, self.goal, scan_pose=self._scan_pose)
-        self._cmd.put(self._twist(stamp, v, w))
+        # The record just before the command: the two leave in one batch (one wake-up of
+        # Zenoh's sender here and of the router), for a few microseconds of command latency.
         self._rec.put(filter_record_msg(self.robot, stamp, self._rec.seq, rec))
+        self._cmd.put(self._twist(stamp, v, w))
         self.steps += 1
 
     def _twist(self, stamp: Time, v: float, omega: float) -> TwistStamped:
@@ -377,5 +383,9 @@ def main(args: argparse.Namespace) -> int:
             scan_delay=delay,
             stop=stop,
         )
+        # What start-up made lives as long as the process: the collector need not look at it
+        # again (its full passes over numpy, zenoh and osqp objects cost steps).
+        gc.collect()
+        gc.freeze()
         node.run()
     return 0

@@ -28,15 +28,24 @@ class SeqPublisher:
     stall the world for a whole timeout, so back-pressure is preferred to loss.
     """
 
-    def __init__(self, session: zenoh.Session, key: str, *, block: bool = True) -> None:
+    def __init__(
+        self,
+        session: zenoh.Session,
+        key: str,
+        *,
+        block: bool = True,
+        encoder: Callable[[Any], bytes] = encode,
+    ) -> None:
+        """``encoder``: message -> CDR bytes, for :meth:`put` (e.g. from :mod:`schemas.fastenc`)."""
         self.key = key
         cc = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
         self._pub = session.declare_publisher(key, congestion_control=cc)
+        self._encode = encoder
         self.seq = 0
 
     def put(self, msg: Any) -> None:
         """Encode ``msg`` (a :mod:`schemas.messages` dataclass) and publish it."""
-        self.put_bytes(encode(msg))
+        self.put_bytes(self._encode(msg))
 
     def put_bytes(self, data: bytes) -> None:
         """Publish already-encoded CDR bytes with the next sequence number."""

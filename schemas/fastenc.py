@@ -123,3 +123,90 @@ class ScanEncoder:
             n,
         )
         return b"".join((head, r.tobytes(), _NO_INTENSITIES))
+
+
+_STAMP_COUNT = struct.Struct("<4siII")  # CDR header, stamp, frame_id count
+_U32_U32 = struct.Struct("<II")
+_U32 = struct.Struct("<I")
+_F64 = struct.Struct("<d")
+# h, grad_h[2], k_cir, k_sts, hold (+7 pad), u_nom[2], u[2], v, omega, n_points, points count
+_RECORD_MIDDLE = struct.Struct("<5d?7x6dII")
+_PAD = bytes(8)
+
+
+class FilterRecordEncoder:
+    """``FilterRecord`` bytes, the same as :func:`schemas.codec.encode` of the message.
+
+    For the records an agent writes every step: the strings (robot, variant, status,
+    reason) repeat, so their encoded forms are kept. Checks less than the generic encoder
+    (the agent builds its records itself): a string with a NUL or ``points`` of the wrong
+    shape raise ``ValueError``; other wrong types raise what ``struct`` raises.
+    """
+
+    def __init__(self) -> None:
+        self._strings: dict[str, bytes] = {}
+
+    def _string(self, text: str) -> bytes:
+        data = self._strings.get(text)
+        if data is None:
+            if "\0" in text:
+                raise ValueError(f"a string cannot contain NUL characters: {text!r}")
+            data = text.encode("utf-8") + b"\0"
+            if len(self._strings) < 256:
+                self._strings[text] = data
+        return data
+
+    def encode(self, m: Any) -> bytes:
+        """The CDR bytes of ``m``, a :class:`schemas.messages.FilterRecord`."""
+        stamp, frame = m.header.stamp, self._string(m.header.frame_id)
+        variant, status, reason = self._string(m.variant), self._string(m.status), m.reason
+        points = np.asarray(m.points, dtype="<f4")
+        if points.ndim != 1:
+            raise ValueError(f"points must have shape (2 * n_points,), got {points.shape}")
+        g, n, u = m.grad_h, m.u_nom, m.u
+        pos = 16 + len(frame)
+        pad1 = -(pos - 4) & 3
+        pos += pad1 + 8 + len(variant)
+        pad2 = -(pos - 4) & 7
+        pos += pad2 + _RECORD_MIDDLE.size + 4 * points.shape[0]
+        pad3 = -(pos - 4) & 3
+        reason = self._string(reason)
+        pos += pad3 + 4 + len(status)
+        pad4 = -(pos - 4) & 3
+        pos += pad4 + 4 + len(reason)
+        pad5 = -(pos - 4) & 7
+        return b"".join(
+            (
+                _STAMP_COUNT.pack(CDR_LE_HEADER, stamp.sec, stamp.nanosec, len(frame)),
+                frame,
+                _PAD[:pad1],
+                _U32_U32.pack(m.seq, len(variant)),
+                variant,
+                _PAD[:pad2],
+                _RECORD_MIDDLE.pack(
+                    m.h,
+                    g[0],
+                    g[1],
+                    m.k_cir,
+                    m.k_sts,
+                    m.hold,
+                    n[0],
+                    n[1],
+                    u[0],
+                    u[1],
+                    m.v,
+                    m.omega,
+                    m.n_points,
+                    points.shape[0],
+                ),
+                points.tobytes(),
+                _PAD[:pad3],
+                _U32.pack(len(status)),
+                status,
+                _PAD[:pad4],
+                _U32.pack(len(reason)),
+                reason,
+                _PAD[:pad5],
+                _F64.pack(m.solve_time_us),
+            )
+        )

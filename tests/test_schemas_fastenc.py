@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from schemas.codec import encode
-from schemas.fastenc import PoseEncoder, ScanEncoder, TwistEncoder
+from schemas.fastenc import FilterRecordEncoder, PoseEncoder, ScanEncoder, TwistEncoder
 from schemas.helpers import pose_msg, scan_msg, twist_msg
-from schemas.messages import Header, Time
-from schemas.strategies import TEXT
+from schemas.messages import FilterRecord, Header, Time
+from schemas.strategies import TEXT, message_strategy
 
 STAMPS = st.floats(0.0, 2e9)
 ANY = st.floats(allow_nan=True, allow_infinity=True)
@@ -58,3 +58,22 @@ def test_scan_ranges_must_be_one_dimensional():
     enc = ScanEncoder("tb0", angle_min=0.0, angle_increment=0.1, range_min=0.0, range_max=1.0)
     with pytest.raises(ValueError, match="shape"):
         enc.encode(Time(), np.zeros((2, 3)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(message_strategy("zencbf_msgs/msg/FilterRecord"))
+def test_filter_record_bytes_equal_the_generic_encoder(msg):
+    assert FilterRecordEncoder().encode(msg) == encode(msg)
+
+
+def test_filter_record_strings_kept_between_records_do_not_leak_into_others():
+    enc = FilterRecordEncoder()
+    first = FilterRecord(header=Header(Time(1, 0), "tb0"), variant="ce-cbf", status="solved")
+    second = FilterRecord(header=Header(Time(1, 0), "tb1"), variant="cbf-qp", reason="held")
+    assert enc.encode(first) == encode(first)
+    assert enc.encode(second) == encode(second)
+
+
+def test_filter_record_with_a_nul_in_a_string_is_refused():
+    with pytest.raises(ValueError, match="NUL"):
+        FilterRecordEncoder().encode(FilterRecord(status="a\0b"))

@@ -25,6 +25,7 @@ for the others, and an ``agent_lost`` event is published.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import signal
@@ -658,6 +659,8 @@ def main(args: argparse.Namespace) -> int:
     )
     with zenoh.open(config_from_args(args)) as session:
         node = WorldNode(scenario, session, prefix=args.prefix, options=options, stop=stop)
+        gc.collect()  # start-up's objects live as long as the process: not collected again
+        gc.freeze()
         summary = node.run()
     if args.summary:
         with open(args.summary, "w") as f:
