@@ -50,6 +50,11 @@ class PolicyConfig:
         climb: when no input meets the CBF row, raise h at this fraction of the
             fastest rate the input box allows, as close to u_nom as possible
             (:mod:`agents.filter`, status ``"climb"``).
+        still_distance, still_time, yield_time, still_goal_tolerance: the standstill
+            rule (:mod:`agents.standstill`): a robot that has not moved
+            ``still_distance`` m for ``still_time`` s, farther than
+            ``still_goal_tolerance`` m from its goal, yields or pushes for
+            ``yield_time`` s, by a coin of its own.
     """
 
     tie: float = 0.2
@@ -58,6 +63,10 @@ class PolicyConfig:
     release_fraction: float = 0.5
     sight_margin: float = 0.05
     climb: float = 0.25
+    still_distance: float = 0.02
+    still_time: float = 3.0
+    yield_time: float = 3.0
+    still_goal_tolerance: float = 0.1
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -153,3 +162,24 @@ def policy_step(
         return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(*unom, *grad, tie=config.tie)
     return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
+
+
+def yield_or_push(
+    state: PolicyState, k_cir: float, *, mode: int, k_cir_free: float, goal_distance: float
+) -> tuple[PolicyState, float]:
+    """Apply a standstill mode (:mod:`agents.standstill`) to this step's policy result.
+
+    ``mode`` > 0 (yield): hold (a new hold starts as any other, with +pi/2 unless the
+    last stall turned it round) and k_cir = 1. ``mode`` < 0 (push): no hold, k_cir
+    from the published formula. 0: ``(state, k_cir)`` unchanged.
+    """
+    if mode > 0:
+        if not state.hold:
+            sign = -1 if state.escapes % 2 else 1
+            state = state._replace(
+                hold=True, d0=goal_distance, best=goal_distance, stalled=0.0, sign=sign
+            )
+        return state, 1.0
+    if mode < 0:
+        return state._replace(hold=False), k_cir_free
+    return state, k_cir

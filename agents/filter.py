@@ -43,13 +43,14 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
-from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step
+from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step, yield_or_push
 from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.qp import CbfQp
 from agents.scan import RayTable, read_scan
 from agents.scan_filter import median_filter_scan
+from agents.standstill import StandstillState, standstill_step
 from agents.unicycle import si_to_unicycle
 
 
@@ -136,6 +137,8 @@ class SafetyFilter:
         max_range: LiDAR range d_max (m); ranges at or beyond it are "no return".
         qp_backend: "osqp" (OSQP, exact solver where OSQP fails) or "exact"
             (see :mod:`agents.qp`).
+        seed: this robot's own seed (:func:`agents.standstill.robot_seed` of its
+            name), for the ce-cbf standstill coin; other variants ignore it.
     """
 
     def __init__(
@@ -145,6 +148,7 @@ class SafetyFilter:
         rays: int = 360,
         max_range: float = 0.5,
         qp_backend: str = "osqp",
+        seed: int = 0,
     ) -> None:
         if not (isinstance(max_range, int | float) and math.isfinite(max_range) and max_range > 0):
             raise ValueError(f"max_range must be a finite positive length (m), got {max_range!r}")
@@ -166,12 +170,17 @@ class SafetyFilter:
         self.policy_config = DEFAULT_CONFIG
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
+        self.seed = int(seed)
         self.reset()
 
     def reset(self) -> None:
-        """Back to the initial state: no hold, d0 cleared, previous u zero, no warm start."""
+        """Back to the initial state: no hold, d0 cleared, previous u zero, no warm start.
+
+        The standstill coin's draw count restarts too: a reset filter repeats itself.
+        """
         self.hold_state = HoldState()
         self.policy_state = PolicyState()
+        self.standstill = StandstillState()
         self._prev_u = (0.0, 0.0)
         self._qp.reset()
 
@@ -327,6 +336,26 @@ class SafetyFilter:
                     way_ahead_clear=ahead,
                     config=cfg,
                 )
+                self.standstill = standstill_step(
+                    self.standstill,
+                    x=px,
+                    y=py,
+                    goal_distance=dist,
+                    dt=STEP_PERIOD,
+                    seed=self.seed,
+                    still_distance=cfg.still_distance,
+                    still_time=cfg.still_time,
+                    yield_time=cfg.yield_time,
+                    goal_tolerance=cfg.still_goal_tolerance,
+                )
+                if self.standstill.mode:
+                    self.policy_state, k_cir = yield_or_push(
+                        self.policy_state,
+                        k_cir,
+                        mode=self.standstill.mode,
+                        k_cir_free=k_free,
+                        goal_distance=dist,
+                    )
                 state = HoldState(self.policy_state.hold, self.policy_state.d0)
                 theta_cir = self.policy_state.sign * (math.pi / 2.0)
             elif spec.hold:

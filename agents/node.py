@@ -38,6 +38,7 @@ import zenoh
 
 from agents.filter import SafetyFilter, StepRecord
 from agents.params import FilterParams, ParamError
+from agents.standstill import robot_seed
 from schemas import keys
 from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
@@ -109,7 +110,7 @@ class AgentNode:
         keys.validate_robot_name(robot)
         self.robot = robot
         self.prefix = prefix
-        self.filter = SafetyFilter(params, rays=rays, max_range=max_range)
+        self.filter = SafetyFilter(params, rays=rays, max_range=max_range, seed=robot_seed(robot))
         self.goal = goal
         self.world_timeout = world_timeout
         self.stop = stop or threading.Event()

@@ -12,6 +12,7 @@ import pytest
 
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
+from agents.standstill import robot_seed
 from tools.suite_families import generate
 from world.sim import Sim
 
@@ -24,6 +25,7 @@ def run(family: str, seed: int, variant: str) -> dict[str, object]:
             FilterParams.from_mapping({**scenario.robot_params(name), "variant": variant}),
             rays=scenario.lidar.rays,
             max_range=scenario.lidar.range,
+            seed=robot_seed(name),  # as the agent process does
         )
         for name in scenario.robot_names()
     ]
@@ -42,6 +44,7 @@ CASES = [
     ("trap-random", 10),  # paper: orbits
     ("swap-12", 1),  # paper: bodies overlap; earlier default: a hold begun near the goal
     ("corridor-headon", 1),  # paper and earlier default: both robots turn back, forever
+    ("corridor-headon", 0),  # exactly symmetric: solved only by the standstill coin
 ]
 
 
@@ -56,6 +59,17 @@ def test_the_default_filter_solves_scenes_the_published_one_does_not(family, see
 @pytest.mark.parametrize(("family", "seed"), CASES[:2])
 def test_the_published_filter_fails_those_scenes(family, seed):
     assert run(family, seed, "ce-cbf-paper")["all_reached_at"] is None
+
+
+def test_without_their_own_seeds_the_symmetric_corridor_robots_stay_stuck():
+    scenario = generate("corridor-headon", 0)
+    sim = Sim(scenario)
+    params = FilterParams.from_mapping(scenario.robot_params("tb0"))
+    filters = [SafetyFilter(params, seed=1), SafetyFilter(params, seed=1)]  # the same coin
+    for _ in range(scenario.ticks):
+        poses, scans, goals = sim.poses(), sim.scans(), sim.goals()
+        sim.step(np.array([f.step(scans[i], poses[i], goals[i])[0] for i, f in enumerate(filters)]))
+    assert sim.summary()["all_reached_at"] is None
 
 
 def test_the_default_filter_escapes_the_paper_trap_as_fast_as_the_published_one():
