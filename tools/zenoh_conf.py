@@ -57,8 +57,9 @@ def make_config(
 
     Without ``config_file``: ``mode`` (client, peer or router), multicast scouting off,
     ``connect`` defaulting to :data:`DEFAULT_ENDPOINT` for clients and peers and
-    ``listen`` to :data:`DEFAULT_ENDPOINT` for routers. With ``config_file`` that file
-    is the base and only what is passed explicitly overrides it.
+    ``listen`` to :data:`DEFAULT_ENDPOINT` for routers, which also do not timestamp.
+    With ``config_file`` that file is the base and only what is passed explicitly
+    overrides it.
     """
     if config_file is not None:
         try:
@@ -71,6 +72,9 @@ def make_config(
         conf.insert_json5("scouting/multicast/enabled", "false")
         if mode == "router":
             listen = listen or [DEFAULT_ENDPOINT]
+            # No zencbf process reads Zenoh's timestamps (stamps are in the messages): a
+            # router need not stamp every sample it forwards.
+            conf.insert_json5("timestamping/enabled", "false")
         else:
             connect = connect or [DEFAULT_ENDPOINT]
             # A client keeps retrying its router forever, so start order never matters.
