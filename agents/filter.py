@@ -313,15 +313,18 @@ class SafetyFilter:
                     unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
                 )
                 cfg = self.policy_config
-                # The straight way to the goal, as far as the LiDAR sees it.
+                # The straight way to the goal, as far as the LiDAR sees it: needed while
+                # holding (release) or with the goal within range (no hold); ~9 us.
                 reach = p.robot_radius + cfg.sight_margin
-                ahead = way_is_clear(
-                    directions * reading.ranges,
-                    complex(px - sx, py - sy),
-                    complex(gxg - sx, gyg - sy),
-                    clearance=reach,
-                    max_range=self.max_range,
-                    partial=True,
+                ahead = (self.policy_state.hold or dist + reach <= self.max_range) and (
+                    way_is_clear(
+                        directions * reading.ranges,
+                        complex(px - sx, py - sy),
+                        complex(gxg - sx, gyg - sy),
+                        clearance=reach,
+                        max_range=self.max_range,
+                        partial=True,
+                    )
                 )
                 self.policy_state, k_cir = policy_step(
                     self.policy_state,

@@ -463,8 +463,11 @@ class WorldNode:
                 break
         self.loop_s = time.monotonic() - start_wall
         # The final state goes on the wire too, so a log holds every pose the run had.
+        last_t = self.sim.time - self.scenario.dt  # the last observation that was stepped on
         self._end_stamp = _stamp_key(self.publish_observations())
         self._drain(0.2)
+        if self.opt.clock == "lockstep" and self.sim.tick:
+            self._await_records(last_t, seconds=3.0)
         self.wall_s = time.monotonic() - t0
         with self._cond:  # late records may still be arriving on Zenoh's threads
             summary = self.summary()
@@ -525,6 +528,20 @@ class WorldNode:
         end = time.monotonic() + seconds
         while (left := end - time.monotonic()) > 0:
             item = self.inbox.get(timeout=left)
+            if item is not None:
+                with self._cond:
+                    self._handle(item, None)
+
+    def _await_records(self, t_last: float, *, seconds: float) -> None:
+        """Lockstep: wait (at most ``seconds``) until every live agent's filter record for
+        the observation at ``t_last`` (s) is in, so a loaded machine does not drop the last
+        tick's record from the summary (a record travels apart from its command)."""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            with self._cond:
+                if all(not b.live or b.circulating_t >= t_last - 1e-9 for b in self.book.values()):
+                    return
+            item = self.inbox.get(timeout=min(0.01, left))
             if item is not None:
                 with self._cond:
                     self._handle(item, None)
