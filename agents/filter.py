@@ -242,6 +242,90 @@ class SafetyFilter:
             n_invalid=n_invalid,
         )
 
+    def _published_hold_step(self, k_free: float, dist: float) -> float:
+        """ALGORITHM.md section 5 (hold on/off by the variant): the k_cir to use."""
+        spec, p = self.spec, self.params
+        state = self.hold_state
+        if spec.hold:
+            state = release_hold(state, dist, hold_release=p.hold_release)
+        if state.hold:
+            k_cir = 1.0
+        else:
+            k_cir = k_free
+            if spec.hold:
+                state = start_hold(state, k_cir, dist, hold_threshold=p.hold_threshold)
+        self.hold_state = state
+        return k_cir
+
+    def _policy_step(
+        self,
+        k_free: float,
+        dist: float,
+        unom: tuple[float, float],
+        grad: tuple[float, float],
+        directions: np.ndarray,
+        ranges: np.ndarray,
+        *,
+        robot: tuple[float, float],
+        origin: tuple[float, float],
+        goal: tuple[float, float],
+    ) -> float:
+        """The ce-cbf policy (:mod:`agents.direction`, :mod:`agents.standstill`): the
+        k_cir to use; updates the policy, standstill and hold state.
+
+        ``directions`` (M,) complex world-frame unit vectors and ``ranges`` (M,) (m) of
+        the returns, from the scan ``origin``; ``robot`` centre and ``goal`` in m.
+        """
+        p, cfg = self.params, self.policy_config
+        (rx, ry), (ox, oy) = robot, origin
+        # The straight way to the goal, as far as the LiDAR sees it: needed while
+        # holding (release) or with the goal within range (no hold); ~9 us.
+        reach = p.robot_radius + cfg.sight_margin
+        goal_near = dist + reach <= self.max_range
+        ahead = (self.policy_state.hold or goal_near) and way_is_clear(
+            directions * ranges,
+            complex(rx - ox, ry - oy),
+            complex(goal[0] - ox, goal[1] - oy),
+            clearance=reach,
+            max_range=self.max_range,
+            partial=True,
+        )
+        self.policy_state, k_cir = policy_step(
+            self.policy_state,
+            k_cir_free=k_free,
+            goal_distance=dist,
+            unom=unom,
+            grad=grad,
+            dt=STEP_PERIOD,
+            hold_release=p.hold_release,
+            hold_threshold=p.hold_threshold,
+            goal_in_view=ahead and goal_near,
+            way_ahead_clear=ahead,
+            config=cfg,
+        )
+        self.standstill = standstill_step(
+            self.standstill,
+            x=rx,
+            y=ry,
+            goal_distance=dist,
+            dt=STEP_PERIOD,
+            seed=self.seed,
+            still_distance=cfg.still_distance,
+            still_time=cfg.still_time,
+            yield_time=cfg.yield_time,
+            goal_tolerance=cfg.still_goal_tolerance,
+        )
+        if self.standstill.mode:
+            self.policy_state, k_cir = yield_or_push(
+                self.policy_state,
+                k_cir,
+                mode=self.standstill.mode,
+                k_cir_free=k_free,
+                goal_distance=dist,
+            )
+        self.hold_state = HoldState(self.policy_state.hold, self.policy_state.d0)
+        return k_cir
+
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
         p = self.params
         try:
@@ -306,74 +390,16 @@ class SafetyFilter:
             points = local.points + origin
 
             dist = math.hypot(px - gxg, py - gyg)
-            state = self.hold_state
-            theta_cir = spec.theta_cir
+            k_free = circulation_coefficient(unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b)
             if spec.policy:
-                k_free = circulation_coefficient(
-                    unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
-                )
-                cfg = self.policy_config
-                # The straight way to the goal, as far as the LiDAR sees it: needed while
-                # holding (release) or with the goal within range (no hold); ~9 us.
-                reach = p.robot_radius + cfg.sight_margin
-                ahead = (self.policy_state.hold or dist + reach <= self.max_range) and (
-                    way_is_clear(
-                        directions * reading.ranges,
-                        complex(px - sx, py - sy),
-                        complex(gxg - sx, gyg - sy),
-                        clearance=reach,
-                        max_range=self.max_range,
-                        partial=True,
-                    )
-                )
-                self.policy_state, k_cir = policy_step(
-                    self.policy_state,
-                    k_cir_free=k_free,
-                    goal_distance=dist,
-                    unom=(unx, uny),
-                    grad=(ghx, ghy),
-                    dt=STEP_PERIOD,
-                    hold_release=p.hold_release,
-                    hold_threshold=p.hold_threshold,
-                    goal_in_view=ahead and dist + reach <= self.max_range,
-                    way_ahead_clear=ahead,
-                    config=cfg,
-                )
-                self.standstill = standstill_step(
-                    self.standstill,
-                    x=px,
-                    y=py,
-                    goal_distance=dist,
-                    dt=STEP_PERIOD,
-                    seed=self.seed,
-                    still_distance=cfg.still_distance,
-                    still_time=cfg.still_time,
-                    yield_time=cfg.yield_time,
-                    goal_tolerance=cfg.still_goal_tolerance,
-                )
-                if self.standstill.mode:
-                    self.policy_state, k_cir = yield_or_push(
-                        self.policy_state,
-                        k_cir,
-                        mode=self.standstill.mode,
-                        k_cir_free=k_free,
-                        goal_distance=dist,
-                    )
-                state = HoldState(self.policy_state.hold, self.policy_state.d0)
+                k_cir = self._policy_step(
+                    k_free, dist, (unx, uny), (ghx, ghy), directions, reading.ranges,
+                    robot=(px, py), origin=(sx, sy), goal=(gxg, gyg),
+                )  # fmt: skip
                 theta_cir = self.policy_state.sign * (math.pi / 2.0)
-            elif spec.hold:
-                state = release_hold(state, dist, hold_release=p.hold_release)
-            if spec.policy:
-                pass
-            elif state.hold:
-                k_cir = 1.0
             else:
-                k_cir = circulation_coefficient(
-                    unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b
-                )
-                if spec.hold:
-                    state = start_hold(state, k_cir, dist, hold_threshold=p.hold_threshold)
-            self.hold_state = state
+                k_cir = self._published_hold_step(k_free, dist)
+                theta_cir = spec.theta_cir
             k_sts = status_bound(k_cir, k_abs=p.k_abs, speed_limit=p.speed_limit)
 
             cir = None
