@@ -467,7 +467,9 @@ class WorldNode:
         self._end_stamp = _stamp_key(self.publish_observations())
         self._drain(0.2)
         if self.opt.clock == "lockstep" and self.sim.tick:
-            self._await_records(last_t, seconds=3.0)
+            # A record travels apart from its command: on a loaded machine the last
+            # tick's may come after the 0.2 s above. Wait for it (at most 3 s).
+            self._drain(3.0, until=lambda: self._have_records(last_t))
         self.wall_s = time.monotonic() - t0
         with self._cond:  # late records may still be arriving on Zenoh's threads
             summary = self.summary()
@@ -523,28 +525,24 @@ class WorldNode:
             self._cmds[self.index[n]] = b.last_cmd if fresh else (0.0, 0.0)
         self._step()
 
-    def _drain(self, seconds: float) -> None:
-        """Take in what is still arriving (late filter records) for ``seconds``."""
+    def _drain(self, seconds: float, *, until: Callable[[], bool] | None = None) -> None:
+        """Take in what is still arriving (late filter records) for ``seconds``, or until
+        ``until()`` (checked under the lock) is true."""
         end = time.monotonic() + seconds
         while (left := end - time.monotonic()) > 0:
+            if until is not None:
+                with self._cond:
+                    if until():
+                        return
+                left = min(left, 0.01)
             item = self.inbox.get(timeout=left)
             if item is not None:
                 with self._cond:
                     self._handle(item, None)
 
-    def _await_records(self, t_last: float, *, seconds: float) -> None:
-        """Lockstep: wait (at most ``seconds``) until every live agent's filter record for
-        the observation at ``t_last`` (s) is in, so a loaded machine does not drop the last
-        tick's record from the summary (a record travels apart from its command)."""
-        end = time.monotonic() + seconds
-        while (left := end - time.monotonic()) > 0:
-            with self._cond:
-                if all(not b.live or b.circulating_t >= t_last - 1e-9 for b in self.book.values()):
-                    return
-            item = self.inbox.get(timeout=min(0.01, left))
-            if item is not None:
-                with self._cond:
-                    self._handle(item, None)
+    def _have_records(self, t_last: float) -> bool:
+        """Every live agent's filter record for the observation at ``t_last`` (s) is in."""
+        return all(not b.live or b.circulating_t >= t_last - 1e-9 for b in self.book.values())
 
     # ---- results --------------------------------------------------------------------
 
