@@ -7,6 +7,8 @@ bodies never closer than 0 m.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -17,7 +19,10 @@ from tools.suite_families import generate
 from world.sim import Sim
 
 
-def run(family: str, seed: int, variant: str) -> dict[str, object]:
+def run(
+    family: str, seed: int, variant: str, *, seed_of: Callable[[str], int] = robot_seed
+) -> dict[str, object]:
+    """Scenario ``seed`` of ``family``, each robot's filter seeded ``seed_of(name)``."""
     scenario = generate(family, seed)
     sim = Sim(scenario)
     filters = [
@@ -25,7 +30,7 @@ def run(family: str, seed: int, variant: str) -> dict[str, object]:
             FilterParams.from_mapping({**scenario.robot_params(name), "variant": variant}),
             rays=scenario.lidar.rays,
             max_range=scenario.lidar.range,
-            seed=robot_seed(name),  # as the agent process does
+            seed=seed_of(name),  # the agent process: robot_seed(name)
         )
         for name in scenario.robot_names()
     ]
@@ -62,14 +67,8 @@ def test_the_published_filter_fails_those_scenes(family, seed):
 
 
 def test_without_their_own_seeds_the_symmetric_corridor_robots_stay_stuck():
-    scenario = generate("corridor-headon", 0)
-    sim = Sim(scenario)
-    params = FilterParams.from_mapping(scenario.robot_params("tb0"))
-    filters = [SafetyFilter(params, seed=1), SafetyFilter(params, seed=1)]  # the same coin
-    for _ in range(scenario.ticks):
-        poses, scans, goals = sim.poses(), sim.scans(), sim.goals()
-        sim.step(np.array([f.step(scans[i], poses[i], goals[i])[0] for i, f in enumerate(filters)]))
-    assert sim.summary()["all_reached_at"] is None
+    summary = run("corridor-headon", 0, "ce-cbf", seed_of=lambda _name: 1)  # the same coin
+    assert summary["all_reached_at"] is None
 
 
 def test_the_default_filter_escapes_the_paper_trap_as_fast_as_the_published_one():
