@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 
@@ -40,11 +41,15 @@ def run_summary(tmp_path: Path, scenario: str, *args: str) -> tuple[int, dict]:
     return proc.returncode, json.loads(summary.read_text())
 
 
-def spawn(*args: str, log: Path) -> subprocess.Popen:
-    """Start ``zencbf ARGS`` in the background, its output appended to ``log``."""
+def spawn(*args: str, log: Path, prefix: Sequence[str] = ()) -> subprocess.Popen:
+    """Start ``zencbf ARGS`` in the background, its output appended to ``log``.
+
+    ``prefix``: a command the interpreter runs under, e.g. ``("ip", "netns", "exec", ns)``
+    (which execs it: same pid).
+    """
     out = open(log, "ab")  # noqa: SIM115 - the child owns it
     return subprocess.Popen(
-        [sys.executable, "-m", "tools.cli", *args],
+        [*prefix, sys.executable, "-m", "tools.cli", *args],
         stdout=out,
         stderr=out,
         stdin=subprocess.DEVNULL,
@@ -62,6 +67,13 @@ def stop(*procs: subprocess.Popen) -> None:
         except subprocess.TimeoutExpired:
             p.kill()
             p.wait()
+
+
+def logs(directory: Path) -> str:
+    """Every ``*.log`` in ``directory``, each under a ``--- name`` line (for failure messages)."""
+    return "\n".join(
+        f"--- {f.name}\n{f.read_text(errors='replace')}" for f in sorted(directory.glob("*.log"))
+    )
 
 
 def start_realtime_swap4(tmp_path: Path, prefix: str, *extra: str) -> subprocess.Popen:

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.stack import logs, spawn, stop
 from tools.secure import SecureRun
 from world.scenario import load_scenario
 
@@ -95,30 +96,7 @@ def hosts() -> Iterator[Hosts]:
 
 def start(ns: str, log: Path, *args: str) -> subprocess.Popen:
     """``zencbf ARGS`` inside namespace ``ns`` (``ip netns exec`` execs it: same pid)."""
-    return subprocess.Popen(
-        ["ip", "netns", "exec", ns, sys.executable, "-m", "tools.cli", *args],
-        stdin=subprocess.DEVNULL,
-        stdout=log.open("wb"),
-        stderr=subprocess.STDOUT,
-    )
-
-
-def stop(procs: list[subprocess.Popen]) -> None:
-    for p in reversed(procs):
-        if p.poll() is None:
-            p.terminate()
-    for p in procs:
-        try:
-            p.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
-def logs(tmp_path: Path) -> str:
-    return "\n".join(
-        f"--- {f.name}\n{f.read_text(errors='replace')}" for f in tmp_path.glob("*.log")
-    )
+    return spawn(*args, log=log, prefix=("ip", "netns", "exec", ns))
 
 
 def test_the_agents_namespace_reaches_the_router_host_over_the_veth_link(hosts: Hosts) -> None:
@@ -189,7 +167,7 @@ def test_swap4_completes_with_agents_on_another_host(
         procs.append(world)
         assert world.wait(timeout=240) == 0, logs(tmp_path)
     finally:
-        stop(procs)
+        stop(*reversed(procs))
     result = json.loads(summary.read_text())
     assert [r["reached"] for r in result["robots"]] == [True] * 4, logs(tmp_path)
     assert result["success"] and result["contacts"] == 0

@@ -9,7 +9,6 @@ so the test waits for that one and cannot pass by being too quick.
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
 import threading
@@ -19,16 +18,11 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 
+from tools.run import free_port
 from tools.secure import SecureRun
 
 P = "zencbf"
 WAIT_S = 10.0
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 class Collector:

@@ -9,51 +9,17 @@ through (liveliness, matching status, observations, commands, the recording).
 from __future__ import annotations
 
 import json
-import socket
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
 
+from tests.stack import logs, spawn, stop
+from tools.run import free_port
 from tools.secure import SecureRun
 from world.scenario import load_scenario
 
 pytestmark = pytest.mark.stack
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def zencbf(log: Path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "tools.cli", *args],
-        stdin=subprocess.DEVNULL,
-        stdout=log.open("wb"),
-        stderr=subprocess.STDOUT,
-    )
-
-
-def stop(procs: list[subprocess.Popen]) -> None:
-    for p in reversed(procs):
-        if p.poll() is None:
-            p.terminate()
-    for p in procs:
-        try:
-            p.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
-def logs(tmp_path: Path) -> str:
-    return "\n".join(
-        f"--- {f.name}\n{f.read_text(errors='replace')}" for f in tmp_path.glob("*.log")
-    )
 
 
 def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -> None:
@@ -64,33 +30,33 @@ def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -
     summary, record = tmp_path / "summary.json", tmp_path / "run.mcap"
     conf = sec.client_config_path
     procs = [
-        zencbf(tmp_path / "router.log", "router", "--zenoh-config", str(sec.router_config_path))
+        spawn("router", "--zenoh-config", str(sec.router_config_path), log=tmp_path / "router.log")
     ]
     try:
         procs.append(
-            zencbf(
-                tmp_path / "recorder.log",
+            spawn(
                 *("record", "-o", str(record), "--scenario", str(scenario_file), "--quiet"),
                 *("--zenoh-config", str(conf("recorder"))),
+                log=tmp_path / "recorder.log",
             )
         )
         for r in scenario.robot_names():
             procs.append(
-                zencbf(
-                    tmp_path / f"agent-{r}.log",
+                spawn(
                     *("agent", "--robot", r, "--scenario", str(scenario_file)),
                     *("--zenoh-config", str(conf(f"agent:{r}"))),
+                    log=tmp_path / f"agent-{r}.log",
                 )
             )
-        world = zencbf(
-            tmp_path / "world.log",
+        world = spawn(
             *("world", str(scenario_file), "--summary", str(summary)),
             *("--zenoh-config", str(conf("world")), "--wait-agents", "60"),
+            log=tmp_path / "world.log",
         )
         procs.append(world)
         assert world.wait(timeout=180) == 0, logs(tmp_path)
     finally:
-        stop(procs)
+        stop(*reversed(procs))
     result = json.loads(summary.read_text())
     assert result["success"], logs(tmp_path)
     assert all(r["reached"] for r in result["robots"])
