@@ -59,7 +59,12 @@ def yaw_of(msg: PoseStamped | Pose | TransformStamped | Transform | Quaternion) 
         q = msg.rotation
     else:
         q = msg
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return yaw_from_quaternion(q.x, q.y, q.z, q.w)
+
+
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Yaw in rad, in (-pi, pi], of the unit quaternion ``(x, y, z, w)``."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def pose_msg(stamp_s: float, frame: str, x: float, y: float, theta: float) -> PoseStamped:

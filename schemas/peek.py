@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from schemas.codec import DecodeError
+from schemas.helpers import yaw_from_quaternion
 
 FILTER, POSE = "zencbf_msgs/msg/FilterRecord", "geometry_msgs/msg/PoseStamped"
 _CDR_LE = b"\x00\x01"
@@ -126,6 +127,19 @@ def _header_end(data: bytes) -> int:
     return 16 + n
 
 
+def _peek_fixed(data: bytes, kind: str, fields: struct.Struct) -> tuple[int, int, tuple]:
+    """``(sec, nanosec, values)`` of a stamped message whose body after the header is the
+    fixed, 8-aligned ``fields``; :class:`DecodeError` (naming ``kind``) where the full
+    decoder would raise."""
+    if data[:2] != _CDR_LE:
+        raise DecodeError(kind, "", 0, "not a little-endian CDR payload")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        return sec, nsec, fields.unpack_from(data, _aligned(_header_end(data), 8))
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise DecodeError(kind, "", len(data), str(exc)) from None
+
+
 def peek_pose(data: bytes) -> tuple[int, int, float, float, float]:
     """``(sec, nanosec, x m, y m, yaw rad)`` of a CDR ``PoseStamped``.
 
@@ -134,14 +148,8 @@ def peek_pose(data: bytes) -> tuple[int, int, float, float, float]:
     Raises:
         DecodeError: where the full decoder would.
     """
-    if data[:2] != _CDR_LE:
-        raise DecodeError(POSE, "", 0, "not a little-endian CDR payload")
-    try:
-        sec, nsec = _STAMP.unpack_from(data, 4)
-        x, y, _, qx, qy, qz, qw = _POSE_FIELDS.unpack_from(data, _aligned(_header_end(data), 8))
-    except (struct.error, IndexError, UnicodeDecodeError) as exc:
-        raise DecodeError(POSE, "", len(data), str(exc)) from None
-    return sec, nsec, x, y, math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    sec, nsec, (x, y, _, qx, qy, qz, qw) = _peek_fixed(data, POSE, _POSE_FIELDS)
+    return sec, nsec, x, y, yaw_from_quaternion(qx, qy, qz, qw)
 
 
 def peek_scan(data: bytes) -> tuple[int, int, float, np.ndarray]:
@@ -177,11 +185,5 @@ def peek_twist(data: bytes) -> tuple[int, int, float, float]:
     Raises:
         DecodeError: where the full decoder would.
     """
-    if data[:2] != _CDR_LE:
-        raise DecodeError(TWIST, "", 0, "not a little-endian CDR payload")
-    try:
-        sec, nsec = _STAMP.unpack_from(data, 4)
-        v, _, _, _, _, w = _TWIST_FIELDS.unpack_from(data, _aligned(_header_end(data), 8))
-    except (struct.error, IndexError, UnicodeDecodeError) as exc:
-        raise DecodeError(TWIST, "", len(data), str(exc)) from None
+    sec, nsec, (v, _, _, _, _, w) = _peek_fixed(data, TWIST, _TWIST_FIELDS)
     return sec, nsec, v, w
