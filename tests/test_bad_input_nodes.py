@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import pytest
-import zenoh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -27,23 +26,13 @@ FUZZ = settings(
 
 
 @pytest.fixture(scope="module")
-def session():
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    conf.insert_json5("listen/endpoints", "[]")
-    with zenoh.open(conf) as s:
-        yield s
+def agent(peer_session):
+    return AgentNode(peer_session, "tb0", FilterParams(), prefix="fuzzagent", goal=(1.0, 0.0))
 
 
 @pytest.fixture(scope="module")
-def agent(session):
-    return AgentNode(session, "tb0", FilterParams(), prefix="fuzzagent", goal=(1.0, 0.0))
-
-
-@pytest.fixture(scope="module")
-def world(session):
-    return WorldNode(load_scenario("headon2"), session, prefix="fuzzworld")
+def world(peer_session):
+    return WorldNode(load_scenario("headon2"), peer_session, prefix="fuzzworld")
 
 
 def _valid(tag: str) -> bytes:
@@ -87,8 +76,8 @@ def test_agent_survives_mutated_messages(agent, tag, flips, cut):
     agent.handle(tag, _mutate(_valid(tag), flips, cut))
 
 
-def test_agent_counts_drops_and_says_so_once_per_kind(session, capsys):
-    node = AgentNode(session, "tb1", FilterParams(), prefix="fuzzonce", goal=(1.0, 0.0))
+def test_agent_counts_drops_and_says_so_once_per_kind(peer_session, capsys):
+    node = AgentNode(peer_session, "tb1", FilterParams(), prefix="fuzzonce", goal=(1.0, 0.0))
     for _ in range(50):
         node.handle("scan", b"\x00\x01\x00\x00garbage")
         node.handle("pose", b"nonsense")
@@ -98,8 +87,8 @@ def test_agent_counts_drops_and_says_so_once_per_kind(session, capsys):
     assert err.count("dropped a malformed pose") == 1
 
 
-def test_agent_answers_a_nan_pose_with_a_zero_command_and_a_reason(session):
-    node = AgentNode(session, "tb2", FilterParams(), prefix="fuzznan", goal=(1.0, 0.0))
+def test_agent_answers_a_nan_pose_with_a_zero_command_and_a_reason(peer_session):
+    node = AgentNode(peer_session, "tb2", FilterParams(), prefix="fuzznan", goal=(1.0, 0.0))
     sent = []
     node._cmd.put = sent.append  # what would go on the wire
     records = []

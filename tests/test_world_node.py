@@ -10,7 +10,6 @@ import threading
 import time
 
 import pytest
-import zenoh
 
 from schemas.bus import Received
 from schemas.codec import encode
@@ -34,19 +33,9 @@ class _Sample:
         return self._data
 
 
-@pytest.fixture(scope="module")
-def session():
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    conf.insert_json5("listen/endpoints", "[]")
-    with zenoh.open(conf) as s:
-        yield s
-
-
 @pytest.fixture
-def world(session, request):
-    node = WorldNode(load_scenario("headon2"), session, prefix=f"wn{id(request)}")
+def world(peer_session, request):
+    node = WorldNode(load_scenario("headon2"), peer_session, prefix=f"wn{id(request)}")
     for n in node.names:
         node.book[n].live = True
     return node
