@@ -1,7 +1,8 @@
-"""``zencbf agent --robot NAME``: one robot's filter as its own OS process.
+"""``zencbf agent --robot NAME``: one robot's controller as its own OS process.
 
 The agent subscribes only to its own ``<prefix>/<robot>/scan``, ``pose`` and ``goal``
-keys, runs :class:`agents.filter.SafetyFilter` on them and publishes
+keys, runs the robot's controller (:mod:`agents.controller`; by default the ``ce-cbf``
+safety filter, any other by ``--variant``, :mod:`agents.registry`) on them and publishes
 ``<prefix>/<robot>/cmd_vel`` (a ``TwistStamped`` whose stamp echoes the pose it
 answers) and ``<prefix>/<robot>/filter`` (the filter record). It never receives
 another robot's data. While it runs it holds the liveliness token
@@ -15,9 +16,13 @@ waits for the first goal; after ``input_wait`` seconds without them it is answer
 no pose has arrived for ``--world-timeout`` seconds it says so once and goes on
 waiting; it resumes as soon as a world publishes again.
 
-Parameters: ``--scenario`` takes the robot's filter parameters and LiDAR set-up from a
-scenario file (its ``[filter]`` table merged with the robot's own); ``--variant`` and
-``--set NAME=VALUE`` override them. Any standard Zenoh config works (``--zenoh-config``),
+Parameters: ``--scenario`` takes the robot's controller, its parameters and the LiDAR
+set-up from a scenario file (its ``[filter]`` table merged with the robot's own);
+``--variant`` and ``--set NAME=VALUE`` override them; what the controller does not take
+is refused (exit 2) before the agent joins. A controller that raises, answers a
+non-finite command or hangs past ``--step-deadline`` gets the robot a zero command,
+reported once with its traceback and counted (FilterRecord status, the summary's
+``controller_faults``). Any standard Zenoh config works (``--zenoh-config``),
 so an agent can run on another host connected to the same router.
 """
 
@@ -25,19 +30,21 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
 import signal
 import sys
 import threading
 import time
+import traceback
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import zenoh
 
-from agents.filter import SafetyFilter, StepRecord
-from agents.params import FilterParams, ParamError
+from agents import registry
+from agents.controller import Command, Controller, ControllerError, Observation, ray_angles
+from agents.guard import fault_command, guarded_step
 from agents.standstill import robot_seed
 from schemas import keys
 from schemas.bus import SeqPublisher
@@ -62,27 +69,46 @@ SCAN_SLACK_NS = 1_000_000_000
 POSE_HISTORY = 256
 
 
-def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> FilterRecord:
-    """The wire form of one filter step of ``robot`` answering the observation ``stamp``."""
+def filter_record_msg(
+    robot: str, stamp: Time, seq: int, variant: str, cmd: Command, solve_time_us: float
+) -> FilterRecord:
+    """The wire form of one step of ``robot``'s controller ``variant`` (the name as given)
+    answering the observation ``stamp``."""
+    points = np.asarray(cmd.points, dtype=np.float32).reshape(-1, 2)
     return FilterRecord(
         header=Header(stamp=stamp, frame_id=robot),
         seq=seq,
-        variant=rec.variant,
-        h=float(rec.h),
-        grad_h=np.asarray(rec.grad_h, dtype=np.float64),
-        k_cir=float(rec.k_cir),
-        k_sts=float(rec.k_sts),
-        hold=bool(rec.hold),
-        u_nom=np.asarray(rec.u_nom, dtype=np.float64),
-        u=np.asarray(rec.u, dtype=np.float64),
-        v=float(rec.v),
-        omega=float(rec.omega),
-        n_points=int(rec.n_points),
-        points=np.asarray(rec.points, dtype=np.float32).ravel(),
-        status=rec.status,
-        reason=rec.reason,
-        solve_time_us=float(rec.solve_time_us),
+        variant=variant,
+        h=_real(cmd.h),
+        grad_h=_pair(cmd.grad_h),
+        k_cir=_real(cmd.k_cir),
+        k_sts=_real(cmd.k_sts),
+        hold=bool(cmd.hold),
+        u_nom=_pair(cmd.u_nom),
+        u=_pair(cmd.u),
+        v=_real(cmd.v),
+        omega=_real(cmd.omega),
+        n_points=int(points.shape[0]),
+        points=points.ravel(),
+        status=str(cmd.status),
+        reason=str(cmd.reason),
+        solve_time_us=float(solve_time_us),
     )
+
+
+def _real(x: Any) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _pair(xy: Any) -> np.ndarray:
+    try:
+        out = np.asarray(xy, dtype=np.float64).reshape(2)
+    except (TypeError, ValueError):
+        return np.full(2, np.nan)
+    return out
 
 
 def _ns(t: Time) -> int:
@@ -90,27 +116,58 @@ def _ns(t: Time) -> int:
 
 
 class AgentNode:
-    """The Zenoh side of one robot: inputs in, filter, command out."""
+    """The Zenoh side of one robot: inputs in, controller, command out.
+
+    Inputs are paired in Zenoh's callback threads (under one lock); each observation
+    ready to answer goes to the controller's own thread, so a controller that hangs
+    cannot block the inputs: past ``step_deadline`` s the watchdog sends the zero
+    command for that observation (status ``controller_timeout``), and every pose that
+    arrives while the step still hangs is answered with zero at once.
+
+    Args:
+        session: an open Zenoh session.
+        robot: the robot's name ([a-z0-9_]+).
+        controller: what drives the robot (:class:`agents.controller.Controller`).
+        variant: the controller's name as given (recorded in every FilterRecord).
+        rays, max_range: the LiDAR the scans come from (count, m).
+        robot_radius: body radius (m), passed on in every observation.
+        goal: initial goal (m) until one arrives.
+        world_timeout: seconds without a pose before saying so and commanding zero.
+        input_wait: seconds a pose waits for its scan or goal before it is answered anyway.
+        scan_delay: the LiDAR's delay (s) after capture.
+        step_deadline: seconds a controller step may take before it is answered with zero.
+        seed: the controller's seed (default: :func:`agents.standstill.robot_seed` of the name).
+    """
 
     def __init__(
         self,
         session: zenoh.Session,
         robot: str,
-        params: FilterParams,
+        controller: Controller,
         *,
+        variant: str = registry.DEFAULT,
         prefix: str = keys.DEFAULT_PREFIX,
         rays: int = 360,
         max_range: float = 0.5,
+        robot_radius: float = 0.1,
         goal: tuple[float, float] | None = None,
         world_timeout: float = 2.0,
         input_wait: float = 0.5,
         scan_delay: float = 0.0,
+        step_deadline: float = 1.0,
+        seed: int | None = None,
         stop: threading.Event | None = None,
     ) -> None:
         keys.validate_robot_name(robot)
         self.robot = robot
         self.prefix = prefix
-        self.filter = SafetyFilter(params, rays=rays, max_range=max_range, seed=robot_seed(robot))
+        self.controller = controller
+        self.variant = variant
+        self.rays = rays
+        self.max_range = float(max_range)
+        self.robot_radius = float(robot_radius)
+        self.seed = robot_seed(robot) if seed is None else int(seed)
+        self.step_deadline = float(step_deadline)
         self.goal = goal
         self.world_timeout = world_timeout
         self.stop = stop or threading.Event()
@@ -124,6 +181,8 @@ class AgentNode:
         self._latest_ns: int | None = None
         self._pose_hist: dict[int, tuple[float, float, float]] = {}
         self._last_stamp = Time()
+        self._prev_step_ns: int | None = None
+        self._angles: np.ndarray = ray_angles(rays)
         self._pose_since = 0.0
         self.stale_scans = 0
         self._last_pose_wall = time.monotonic()
@@ -131,12 +190,24 @@ class AgentNode:
         self._warned: set[str] = set()
         self.steps = 0
         self.dropped: dict[str, int] = {}
+        self.faults: dict[str, int] = {}
         self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
         self._rec = SeqPublisher(
             session, keys.robot_key(prefix, robot, "filter"), encoder=FilterRecordEncoder().encode
         )
-        # Inputs are handled right in Zenoh's callback threads, under one lock: no hand-off
-        # to another thread between a pose arriving and its command leaving.
+        # The controller runs in a thread of its own, fed one observation at a time (the
+        # newest); _out serialises what the two threads put on the wire.
+        self._out = threading.Lock()
+        self._work = threading.Condition()
+        self._job: tuple[Time, Observation] | None = None
+        self._reset_pending = True  # reset(seed=...) before the first step
+        self._busy: tuple[Time, float] | None = None  # (stamp, monotonic start) of the step
+        self._hung = False  # the step in progress is past its deadline and was answered
+        self._idle = threading.Event()
+        self._idle.set()
+        self._worker = threading.Thread(target=self._serve, name=f"{robot}-controller", daemon=True)
+        self._worker.start()
+        # Inputs are handled right in Zenoh's callback threads, under one lock.
         self._lock = threading.Lock()
         self._subs = [
             session.declare_subscriber(keys.robot_key(prefix, robot, topic), self._on(topic))
@@ -197,8 +268,9 @@ class AgentNode:
             print(
                 f"agent {self.robot}: the clock went back; a new run, filter reset", file=sys.stderr
             )
-            self.filter.reset()
+            self._request_reset()
             self._scan = self._scan_ns = self._scan_pose = None
+            self._prev_step_ns = None
             self._pose_msg = None
             self._pose_hist.clear()
             self._latest_ns = t_ns
@@ -241,24 +313,121 @@ class AgentNode:
             # is taken from the current pose.
             self._scan_pose = self._pose_hist.get(self._scan_ns, pose)
         if lacking == "first scan":  # nothing can have arrived yet
-            self._cmd.put(self._twist(stamp, 0.0, 0.0))
+            with self._out:
+                self._cmd.put(self._twist(stamp, 0.0, 0.0))
             return
         if lacking == "goal" or self._scan is None:
             what = "goal" if lacking == "goal" else "scan"
             self._say_once(f"no-{what}", f"no {what} after {self.input_wait} s; commanding zero")
-            self._cmd.put(self._twist(stamp, 0.0, 0.0))
+            with self._out:
+                self._cmd.put(self._twist(stamp, 0.0, 0.0))
             return
         if lacking == "scan":
             self.stale_scans += 1
             self._say_once(
                 "stale", f"scan due at t={stamp.to_sec():.3f} s missing; using the last one"
             )
-        (v, w), rec = self.filter.step(self._scan, pose, self.goal, scan_pose=self._scan_pose)
-        # The record just before the command: the two leave in one batch (one wake-up of
-        # Zenoh's sender here and of the router), for a few microseconds of command latency.
-        self._rec.put(filter_record_msg(self.robot, stamp, self._rec.seq, rec))
-        self._cmd.put(self._twist(stamp, v, w))
-        self.steps += 1
+        dt = 0.0 if self._prev_step_ns is None else max(0.0, (t_ns - self._prev_step_ns) * 1e-9)
+        self._prev_step_ns = t_ns
+        scan = self._scan
+        if scan.shape[0] != self._angles.shape[0]:
+            self._angles = ray_angles(int(scan.shape[0]))
+        obs = Observation(
+            stamp=t_ns * 1e-9,
+            dt=dt,
+            pose=pose,
+            goal=self.goal,
+            ranges=scan,
+            angles=self._angles,
+            range_max=self.max_range,
+            robot_radius=self.robot_radius,
+            scan_pose=self._scan_pose,
+            scan_stamp=None if self._scan_ns is None else self._scan_ns * 1e-9,
+        )
+        with self._work:
+            if self._hung:  # the previous step still hangs: zero, at once
+                hung_for = time.monotonic() - self._busy[1] if self._busy else 0.0
+                self._answer_fault(
+                    stamp, "controller_timeout", f"the controller is still busy ({hung_for:.1f} s)"
+                )
+                return
+            self._job = (stamp, obs)
+            self._idle.clear()
+            self._work.notify()
+
+    # ---- the controller's thread ------------------------------------------------------
+
+    def _request_reset(self) -> None:
+        with self._work:
+            self._reset_pending = True
+            self._job = None
+
+    def _serve(self) -> None:
+        """The controller's thread: reset when asked, then step each observation handed over."""
+        while True:
+            with self._work:
+                while self._job is None and not self.stop.is_set():
+                    self._idle.set()
+                    self._work.wait(0.2)
+                if self.stop.is_set():
+                    self._idle.set()
+                    return
+                stamp, obs = self._job
+                self._job = None
+                reset, self._reset_pending = self._reset_pending, False
+                self._busy = (stamp, time.monotonic())
+            if reset:
+                try:
+                    self.controller.reset(seed=self.seed)
+                except Exception:
+                    self._report_fault("controller_error", traceback.format_exc(), "reset")
+            t0 = time.perf_counter_ns()
+            cmd, fault = guarded_step(self.controller, obs)
+            took_us = (time.perf_counter_ns() - t0) * 1e-3
+            with self._work:
+                late = self._hung
+                self._busy, self._hung = None, False
+            if late:
+                self._say_once(
+                    "late-step",
+                    f"the controller's step took {took_us * 1e-6:.1f} s, past the "
+                    f"{self.step_deadline} s deadline; that answer was dropped",
+                )
+                continue
+            if fault is not None:
+                self._report_fault(cmd.status, fault, "step")
+            with self._out:
+                self._rec.put(
+                    filter_record_msg(self.robot, stamp, self._rec.seq, self.variant, cmd, took_us)
+                )
+                self._cmd.put(self._twist(stamp, cmd.v, cmd.omega))
+                self.steps += 1
+
+    def _report_fault(self, status: str, detail: str, where: str) -> None:
+        """Count a controller fault; print the first of each kind with its traceback."""
+        self.faults[status] = self.faults.get(status, 0) + 1
+        if status not in self._warned:
+            self._warned.add(status)
+            print(
+                f"agent {self.robot}: controller {self.variant!r} failed in {where}() "
+                f"({status}); its robot gets a zero command (further ones are counted):\n"
+                f"{detail.rstrip()}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def _answer_fault(self, stamp: Time, status: str, reason: str) -> None:
+        """Answer ``stamp`` with zero and a record saying why (either thread)."""
+        self._report_fault(status, reason, "step")
+        with self._out:
+            cmd = fault_command(status, reason)
+            rec = filter_record_msg(self.robot, stamp, self._rec.seq, self.variant, cmd, 0.0)
+            self._rec.put(rec)
+            self._cmd.put(self._twist(stamp, 0.0, 0.0))
+
+    def flush(self, timeout: float = 10.0) -> bool:
+        """Wait until the controller has answered what was handed to it; False on timeout."""
+        return self._idle.wait(timeout)
 
     def _twist(self, stamp: Time, v: float, omega: float) -> TwistStamped:
         """The unicycle command (v m/s, omega rad/s) answering the observation ``stamp``."""
@@ -286,12 +455,22 @@ class AgentNode:
 
     def _watchdog(self) -> None:
         now = time.monotonic()
+        with self._work:
+            busy = self._busy
+            if busy is not None and not self._hung and now - busy[1] > self.step_deadline:
+                self._hung = True
+                self._answer_fault(
+                    busy[0],
+                    "controller_timeout",
+                    f"step() took longer than the {self.step_deadline} s deadline",
+                )
         if self._pose_msg is not None and now - self._pose_since > self.input_wait:
             self._try_answer(force=True)
         if not self._world_missing and now - self._last_pose_wall > self.world_timeout:
             self._world_missing = True
             # Whatever drives this robot (a bridged ROS 2 base, say) must not keep going.
-            self._cmd.put(self._twist(self._last_stamp, 0.0, 0.0))
+            with self._out:
+                self._cmd.put(self._twist(self._last_stamp, 0.0, 0.0))
             self._say_once("world", f"no pose for {self.world_timeout} s; waiting for a world")
             self._warned.discard("world")
 
@@ -304,28 +483,15 @@ def _parse_goal(text: str) -> tuple[float, float]:
     return (x, y)
 
 
-def _parse_set(text: str) -> tuple[str, Any]:
-    name, sep, value = text.partition("=")
-    if not sep:
-        raise argparse.ArgumentTypeError(f"--set must be NAME=VALUE, got {text!r}")
-    try:
-        return name.strip(), json.loads(value)
-    except json.JSONDecodeError:
-        return name.strip(), value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", required=True, help="robot name ([a-z0-9_]+)")
     parser.add_argument("--scenario", help="take filter parameters and LiDAR set-up from here")
-    parser.add_argument("--variant", help="filter variant (overrides the scenario)")
     parser.add_argument(
-        "--set",
-        action="append",
-        type=_parse_set,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override one filter parameter (repeatable), e.g. --set k_abs=0.1",
+        "--variant",
+        help="controller: a built-in (ce-cbf, ce-cbf-paper, circulation, cbf-qp), "
+        "module.path:ClassName, or an entry point of zencbf.controllers (overrides the scenario)",
     )
+    registry.add_set_argument(parser, scope="this robot")
     parser.add_argument("--goal", type=_parse_goal, help="initial goal X,Y (m) until one arrives")
     parser.add_argument("--rays", type=int, help="LiDAR rays (default: scenario's, else 360)")
     parser.add_argument(
@@ -337,37 +503,72 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--world-timeout", type=float, default=2.0, help="seconds without a pose before warning"
     )
+    parser.add_argument(
+        "--step-deadline",
+        type=float,
+        default=1.0,
+        help="seconds a controller step may take before its robot gets zero (default 1.0)",
+    )
     add_zenoh_arguments(parser)
 
 
-def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float, float]:
-    """Filter parameters and LiDAR (rays, range m, delay s) from the command line."""
-    mapping: dict[str, Any] = {}
+@dataclass(frozen=True)
+class AgentSetup:
+    """What the command line and the scenario say about one agent."""
+
+    variant: str
+    params: dict[str, Any]
+    rays: int
+    range: float
+    delay: float
+    robot_radius: float
+    notes: tuple[str, ...] = ()
+
+
+def setup_from_args(args: argparse.Namespace) -> AgentSetup:
+    """The controller, its parameters and the LiDAR (rays, range m, delay s) of this agent.
+
+    Raises:
+        ControllerError: the controller cannot be found or built with its parameters.
+        ValueError, KeyError: a bad scenario or robot name.
+    """
+    from world.scenario import ROBOT_RADIUS, load_scenario
+
+    table: dict[str, Any] = {}
     rays, rng, delay = 360, 0.5, 0.0
     if args.scenario:
-        from world.scenario import load_scenario
-
         sc = load_scenario(args.scenario)
-        mapping.update(sc.robot_params(args.robot))
+        table = sc.robot_params(args.robot)
         rays, rng, delay = sc.lidar.rays, sc.lidar.range, sc.lidar.delay
-    if args.variant:
-        mapping["variant"] = args.variant
-    mapping.update(dict(args.set))
-    return (
-        FilterParams.from_mapping(mapping),
-        args.rays if args.rays is not None else rays,
-        args.range if args.range is not None else rng,
-        args.scan_delay if args.scan_delay is not None else delay,
+    selected, notes = registry.select(
+        {args.robot: table}, variant=args.variant, sets=dict(args.set)
+    )
+    variant, params = registry.split_filter_table(selected[args.robot])
+    registry.resolve(variant).check(params)
+    return AgentSetup(
+        variant=variant,
+        params=params,
+        rays=args.rays if args.rays is not None else rays,
+        range=args.range if args.range is not None else rng,
+        delay=args.scan_delay if args.scan_delay is not None else delay,
+        robot_radius=ROBOT_RADIUS,
+        notes=tuple(notes),
     )
 
 
 def main(args: argparse.Namespace) -> int:
     try:
         keys.validate_robot_name(args.robot)
-        params, rays, rng, delay = params_from_args(args)
-    except (ParamError, ValueError, KeyError) as exc:
+        setup = setup_from_args(args)
+        controller = registry.build(setup.variant, setup.params)
+    except (ControllerError, ValueError, KeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:  # a plug-in's constructor may raise anything
+        print(f"error: controller {args.variant!r} failed to build: {exc!r}", file=sys.stderr)
+        return 2
+    for note in setup.notes:
+        print(f"agent {args.robot}: note: {note}", file=sys.stderr)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -375,13 +576,16 @@ def main(args: argparse.Namespace) -> int:
         node = AgentNode(
             session,
             args.robot,
-            params,
+            controller,
+            variant=setup.variant,
             prefix=args.prefix,
-            rays=rays,
-            max_range=rng,
+            rays=setup.rays,
+            max_range=setup.range,
+            robot_radius=setup.robot_radius,
             goal=args.goal,
             world_timeout=args.world_timeout,
-            scan_delay=delay,
+            scan_delay=setup.delay,
+            step_deadline=args.step_deadline,
             stop=stop,
         )
         # What start-up made lives as long as the process: the collector need not look at it

@@ -52,6 +52,7 @@ class FilterPeek:
     hold: bool
     u_nom: tuple[float, float]
     u: tuple[float, float]
+    status: str = ""
 
     @property
     def stamp(self) -> float:
@@ -70,7 +71,7 @@ class FilterPeek:
 
 
 def peek_filter(data: bytes) -> FilterPeek:
-    """Stamp, variant, k_sts, hold, u_nom and u of a CDR ``FilterRecord``.
+    """Stamp, variant, k_sts, hold, u_nom, u and status of a CDR ``FilterRecord``.
 
     Raises:
         DecodeError: not little-endian CDR, or too short for these fields.
@@ -87,10 +88,15 @@ def peek_filter(data: bytes) -> FilterPeek:
         k_sts = _FILTER_SCALARS.unpack_from(data, pos)[4]
         pos += _FILTER_SCALARS.size
         hold = data[pos] != 0
-        n0, n1, u0, u1 = _TWO_VECTORS.unpack_from(data, _aligned(pos + 1, 8))
+        pos = _aligned(pos + 1, 8)
+        n0, n1, u0, u1 = _TWO_VECTORS.unpack_from(data, pos)
+        pos += _TWO_VECTORS.size + 16 + 4  # v, omega, n_points
+        (count,) = _U32.unpack_from(data, pos)  # points
+        s0, pos = _string_end(data, pos + 4 + 4 * count)  # status
+        status = bytes(data[s0 : pos - 1]).decode("utf-8")
     except (struct.error, IndexError, UnicodeDecodeError) as exc:
         raise DecodeError(FILTER, "", len(data), str(exc)) from None
-    return FilterPeek(sec, nsec, variant, k_sts, bool(hold), (n0, n1), (u0, u1))
+    return FilterPeek(sec, nsec, variant, k_sts, bool(hold), (n0, n1), (u0, u1), status)
 
 
 def peek_pose_xy(data: bytes) -> tuple[float, float, float]:

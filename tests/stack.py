@@ -11,15 +11,21 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import pytest
 
-def zencbf(*args: str, timeout: float = 240.0) -> subprocess.CompletedProcess:
-    """Run ``zencbf ARGS`` with this interpreter; capture its output."""
+
+def zencbf(
+    *args: str, timeout: float = 240.0, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
+    """Run ``zencbf ARGS`` with this interpreter; capture its output. ``env``: variables
+    added to this process's environment (e.g. ``PYTHONPATH``)."""
     return subprocess.run(
         [sys.executable, "-m", "tools.cli", *args],
         capture_output=True,
         text=True,
         timeout=timeout,
         stdin=subprocess.DEVNULL,
+        env=None if env is None else {**os.environ, **env},
     )
 
 
@@ -130,3 +136,49 @@ def agent_pid(prefix: str, robot: str, *, timeout: float = 30.0) -> int:
                 return pid
         time.sleep(0.1)
     raise AssertionError(f"no agent process for {robot}")
+
+
+OUTCOME_EXACT = ("reached", "contacts", "agent_lost", "restarts", "failure", "deadlock")
+OUTCOME_EXACT += ("livelock", "controller_faults", "variant")
+OUTCOME_CLOSE = ("t_reach", "min_clearance", "path_length", "circulation_s", "final_distance")
+OUTCOME_CLOSE += ("slowdown", "deadlock_at", "moved_last_s")
+
+
+def assert_report_matches(
+    tmp_path: Path, scenario: str, *args: str, env: dict[str, str] | None = None
+) -> tuple[dict, dict]:
+    """Run ``scenario``, report its log; assert both summaries agree on the outcome."""
+    log, summary = tmp_path / "run.mcap", tmp_path / "summary.json"
+    run = zencbf(
+        "run",
+        scenario,
+        "--quiet",
+        "--record",
+        str(log),
+        "--runs-dir",
+        str(tmp_path),
+        "--summary",
+        str(summary),
+        *args,
+        env=env,
+    )
+    assert run.returncode in (0, 1), run.stderr
+    rep = zencbf("report", str(log), "--json", env=env)
+    assert rep.returncode == 0, rep.stderr
+    ours, theirs = json.loads(rep.stdout), json.loads(summary.read_text())
+    assert ours["complete"]
+    for key in ("scenario", "variant", "success", "contacts", "expect_ok", "deadlocks"):
+        assert ours[key] == theirs[key], key
+    for key in ("livelocks", "controller_faults", "all_reached_at"):
+        assert ours[key] == theirs[key], key
+    assert ours["sim_s"] == pytest.approx(theirs["sim_s"], abs=1e-9)
+    for a, b in zip(ours["robots"], theirs["robots"], strict=True):
+        assert a["name"] == b["name"]
+        for key in OUTCOME_EXACT:
+            assert a[key] == b[key], (a["name"], key)
+        for key in OUTCOME_CLOSE:
+            if b[key] is None:
+                assert a[key] is None, (a["name"], key)
+            else:
+                assert a[key] == pytest.approx(b[key], abs=1e-9), (a["name"], key)
+    return ours, theirs

@@ -12,8 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from agents.builtin import CeCbf
 from agents.node import AgentNode
-from agents.params import FilterParams
 from schemas.bus import Received
 from schemas.codec import encode
 from schemas.helpers import point_msg, pose_msg, scan_msg, twist_msg
@@ -27,7 +27,7 @@ FUZZ = settings(
 
 @pytest.fixture(scope="module")
 def agent(peer_session):
-    return AgentNode(peer_session, "tb0", FilterParams(), prefix="fuzzagent", goal=(1.0, 0.0))
+    return AgentNode(peer_session, "tb0", CeCbf(), prefix="fuzzagent", goal=(1.0, 0.0))
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +77,7 @@ def test_agent_survives_mutated_messages(agent, tag, flips, cut):
 
 
 def test_agent_counts_drops_and_says_so_once_per_kind(peer_session, capsys):
-    node = AgentNode(peer_session, "tb1", FilterParams(), prefix="fuzzonce", goal=(1.0, 0.0))
+    node = AgentNode(peer_session, "tb1", CeCbf(), prefix="fuzzonce", goal=(1.0, 0.0))
     for _ in range(50):
         node.handle("scan", b"\x00\x01\x00\x00garbage")
         node.handle("pose", b"nonsense")
@@ -88,13 +88,14 @@ def test_agent_counts_drops_and_says_so_once_per_kind(peer_session, capsys):
 
 
 def test_agent_answers_a_nan_pose_with_a_zero_command_and_a_reason(peer_session):
-    node = AgentNode(peer_session, "tb2", FilterParams(), prefix="fuzznan", goal=(1.0, 0.0))
+    node = AgentNode(peer_session, "tb2", CeCbf(), prefix="fuzznan", goal=(1.0, 0.0))
     sent = []
     node._cmd.put = sent.append  # what would go on the wire
     records = []
     node._rec.put = records.append
     node.handle("scan", _valid("scan"))
     node.handle("pose", encode(pose_msg(0.0, "world", float("nan"), 0.0, 0.0)))
+    assert node.flush()
     assert (sent[-1].twist.linear.x, sent[-1].twist.angular.z) == (0.0, 0.0)
     assert records[-1].status == "bad_input" and records[-1].reason
 

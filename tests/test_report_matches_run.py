@@ -2,43 +2,26 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
-from tests.stack import zencbf
+from tests.stack import assert_report_matches, zencbf
 
 pytestmark = pytest.mark.stack
 
 
-@pytest.mark.parametrize("scenario", ["swap4", "nonconvex"])
-def test_report_of_the_log_matches_the_runs_own_summary(tmp_path, scenario):
-    log, summary = tmp_path / "run.mcap", tmp_path / "summary.json"
-    run = zencbf(
-        "run",
-        scenario,
-        "--quiet",
-        "--record",
-        str(log),
-        "--runs-dir",
-        str(tmp_path),
-        "--summary",
-        str(summary),
-    )
-    assert run.returncode == 0, run.stderr
-    rep = zencbf("report", str(log), "--json")
-    assert rep.returncode == 0, rep.stderr
-    ours, theirs = json.loads(rep.stdout), json.loads(summary.read_text())
-    assert ours["complete"]
-    for key in ("scenario", "variant", "success", "contacts", "expect_ok"):
-        assert ours[key] == theirs[key], key
-    assert ours["sim_s"] == pytest.approx(theirs["sim_s"], abs=1e-9)
-    for a, b in zip(ours["robots"], theirs["robots"], strict=True):
-        assert a["name"] == b["name"]
-        for key in ("reached", "contacts", "agent_lost", "restarts"):
-            assert a[key] == b[key], (a["name"], key)
-        for key in ("t_reach", "min_clearance", "path_length", "circulation_s", "final_distance"):
-            assert a[key] == pytest.approx(b[key], abs=1e-9), (a["name"], key)
+@pytest.mark.parametrize("variant", ["ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp"])
+def test_report_of_the_log_matches_the_runs_own_summary(tmp_path, variant):
+    _, summary = assert_report_matches(tmp_path, "swap4", "--variant", variant)
+    assert summary["variant"] == variant
+
+
+def test_report_matches_the_run_of_the_paper_trap(tmp_path):
+    assert_report_matches(tmp_path, "nonconvex")
+
+
+def test_report_matches_the_run_of_a_deadlocked_variant(tmp_path):
+    _, summary = assert_report_matches(tmp_path, "nonconvex", "--variant", "cbf-qp")
+    assert summary["deadlocks"] == 1 and summary["robots"][0]["failure"] == "deadlock"
 
 
 def test_report_prints_the_run_table(tmp_path):

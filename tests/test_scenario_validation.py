@@ -130,14 +130,22 @@ def test_polygon_vertex_error_names_the_vertex():
     assert error.startswith("obstacles[0].polygon: vertex [2]: expected [x, y] of 2 numbers")
 
 
-def test_unknown_filter_parameter_is_reported_under_filter():
-    (error,) = errors_of(scenario_text(tail="[filter]\nk_abz = 0.1"))
-    assert error.startswith("filter: ") and "k_abz" in error
+def test_a_variant_that_is_not_a_name_is_reported_under_filter_variant():
+    (error,) = errors_of(scenario_text(tail="[filter]\nvariant = 3"))
+    assert error.startswith("filter.variant: expected a controller name")
 
 
-def test_invalid_robot_filter_override_is_reported_under_the_robot():
-    (error,) = errors_of(scenario_text(robots=ROBOT + 'filter = { variant = "fast" }\n'))
-    assert error.startswith("robots[0].filter: ") and "variant" in error
+def test_a_robot_filter_that_is_not_a_table_is_reported_under_the_robot():
+    (error,) = errors_of(scenario_text(robots=ROBOT + "filter = 1\n"))
+    assert error.startswith("robots[0].filter: expected a table")
+
+
+def test_controller_parameters_are_left_for_the_controller_to_judge():
+    # The world cannot know a plug-in's parameters: tools.controllers checks them.
+    s = parse_scenario(
+        scenario_text(tail="[filter]\nvariant = 'my_mod:Mine'\ngain = 2"), source="t"
+    )
+    assert s.robot_params("tb0") == {"variant": "my_mod:Mine", "gain": 2}
 
 
 def test_negative_max_contacts_is_reported():

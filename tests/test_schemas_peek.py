@@ -27,6 +27,7 @@ def test_filter_peek_equals_the_full_decode(msg):
     full, peek = decode(FilterRecord, data), peek_filter(data)
     assert (peek.sec, peek.nanosec) == (full.header.stamp.sec, full.header.stamp.nanosec)
     assert peek.variant == full.variant and peek.hold == full.hold
+    assert peek.status == full.status
     for a, b in [
         (peek.k_sts, full.k_sts),
         *zip(peek.u, full.u, strict=True),

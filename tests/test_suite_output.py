@@ -31,7 +31,7 @@ def _result(variant: str, family: str, seed: int, success: bool) -> dict:
             "slowdown": [0.7],
             "deadlocks": 0 if success else 1,
             "livelocks": 0,
-            "unknown": 0,
+            "controller_faults": 0,
             "sim_s": 9.0,
         },
         "robots": [],
@@ -154,7 +154,7 @@ def test_eta_weighs_the_runs_left_by_their_cost():
 
 
 def _fake_execute(failing: set[str]):
-    def execute(spec, *, observe=True):
+    def execute(spec, *, in_process=False, sets=None):
         ok = spec.variant not in failing
         result = _result(spec.variant, spec.family, spec.seed, ok)
         return {**result, "exit_code": 0 if ok else 1, "robots_n": 2, "scenario": "x"}
@@ -195,7 +195,7 @@ def test_command_exits_1_only_when_a_required_variant_fails(monkeypatch, capsys)
 
 def test_command_refuses_an_unknown_variant_or_family(capsys):
     assert _main(["--variants", "ce-cbf,nope"]) == 2
-    assert "unknown variant(s) ['nope']" in capsys.readouterr().err
+    assert "unknown controller 'nope'" in capsys.readouterr().err
     assert _main(["--families", "swap-5"]) == 2
     assert "unknown family 'swap-5'" in capsys.readouterr().err
 

@@ -149,12 +149,12 @@ def test_a_lost_agent_is_reported_until_it_joins_again():
     assert not state.snapshot(2.5).robots[0].lost
 
 
-def test_a_robot_that_does_not_move_for_three_seconds_is_stuck():
+def test_a_robot_that_does_not_move_for_five_seconds_is_stuck_as_the_world_decides():
     state = RunState()
-    for i in range(50):
+    for i in range(80):
         state.ingest("r0", "pose", pose_msg(0.1 * i, "world", 0.0, 0.0, 0.0))
-    assert not state.snapshot(2.0).robots[0].stuck
-    assert state.snapshot(4.9).robots[0].status == "stuck"
+    assert not state.snapshot(4.0).robots[0].stuck
+    assert state.snapshot(7.9).robots[0].status == "stuck"
 
 
 def test_contacts_appear_once_they_happened():

@@ -34,6 +34,7 @@ from schemas import codec
 from schemas.keys import parse_key
 from tools.mcap_read import LogReader, McapLogError
 from tools.recorder import METADATA_NAME, recorded_prefix
+from world.outcome import FAULT_STATUSES
 
 POSE = "geometry_msgs/msg/PoseStamped"
 SCAN = "sensor_msgs/msg/LaserScan"
@@ -57,7 +58,7 @@ class RobotSeries:
     name: str
     pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     scan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
     goal: tuple[float, float] | None = None
     goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     variant: str = ""
@@ -182,6 +183,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
                     float(np.hypot(*msg.u[:2])),
                     float(np.hypot(*msg.u_nom[:2])),
                     msg.k_sts,
+                    float(msg.status in FAULT_STATUSES),
                 ]
             )
             variants[owner] = msg.variant
@@ -209,7 +211,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
             name=name,
             pose=_sorted(r["pose"], 4),
             scan=_sorted(r["scan"], 2),
-            filter=_sorted(r["filter"], 6),
+            filter=_sorted(r["filter"], 7),
             goal=goals.get(name),
             goals=_sorted(goal_log.get(name, []), 3),
             variant=variants.get(name, ""),

@@ -17,6 +17,9 @@ from pathlib import Path
 
 import zenoh
 
+from schemas import keys
+from schemas.codec import DecodeError, decode
+from schemas.messages import WorldEvent
 from tools.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
@@ -44,6 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-tf", action="store_true", help="do not derive /tf from poses")
     parser.add_argument("--quiet", action="store_true", help="no accounting table at the end")
+    parser.add_argument(
+        "--until-run-finished",
+        action="store_true",
+        help="stop by itself once the world's run_finished event is recorded "
+        "(zencbf run uses this, so the log always ends with the run's end)",
+    )
     add_zenoh_arguments(parser)
 
 
@@ -59,6 +68,21 @@ def _metadata(args: argparse.Namespace) -> dict[str, str]:
         meta[key] = value
     meta["recorded_by"] = json.dumps({"command": "zencbf record", "argv": sys.argv[1:]})
     return meta
+
+
+def _stop_when_finished(session: zenoh.Session, prefix: str, stop: threading.Event) -> None:
+    """Set ``stop`` shortly after a ``run_finished`` event arrives (the world's last word;
+    what it sent before is already in the recorder's queue)."""
+
+    def on_event(sample: zenoh.Sample) -> None:
+        try:
+            kind = decode(WorldEvent, sample.payload.to_bytes()).kind
+        except DecodeError:
+            return
+        if kind == "run_finished":
+            threading.Timer(0.2, stop.set).start()
+
+    session.declare_subscriber(keys.world_key(prefix, "events"), on_event)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -78,6 +102,8 @@ def main(args: argparse.Namespace) -> int:
         ) as rec,
     ):
         print(f"recording {args.prefix}/** into {args.output} (Ctrl-C to stop)", flush=True)
+        if args.until_run_finished:
+            _stop_when_finished(session, args.prefix, stop)
         stop.wait()
     if not args.quiet:
         print(format_stats(rec.stats()))

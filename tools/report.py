@@ -11,8 +11,9 @@ process's own bookkeeping, so the report cross-checks the run's summary:
 * ``contacts``: ``contact_start`` events (a robot-robot contact counts once per pair in
   the total); ``agent_lost``/``restarts``: ``agent_lost``/``agent_joined`` events;
 * ``path_length``: the centre's travel between consecutive poses (m);
-* ``circulation_s``: simulated time whose filter record demanded circulation
-  (``hold`` or ``k_sts > 0``).
+* ``circulation_s``, ``slowdown``, ``failure`` (``deadlock``/``livelock``/``late``),
+  ``deadlock_at``, ``controller_faults``: from the filter records and poses, by the one
+  definition of a run's outcome (:mod:`world.outcome`), fed as the world feeds it.
 
 A truncated log (a killed recorder) is read as far as it goes; the report then covers
 that part of the run and says so.
@@ -30,11 +31,11 @@ import numpy as np
 
 from tools.mcap_read import McapLogError
 from tools.plot import RunLog, load_run
+from tools.recorder import METADATA_NAME
+from world import outcome
 from world.lidar import segment_distances
-from world.scenario import ScenarioError, parse_scenario
-
-GOAL_TOLERANCE = 0.05
-LOOKAHEAD = 0.06
+from world.scenario import Expect, ScenarioError, parse_scenario
+from world.sim import GOAL_TOLERANCE, LOOKAHEAD
 
 
 def _goal_at(series: Any, t: np.ndarray, fallback: tuple[float, float] | None) -> np.ndarray:
@@ -50,11 +51,9 @@ def _goal_at(series: Any, t: np.ndarray, fallback: tuple[float, float] | None) -
     return out
 
 
-def _clearances(run: RunLog, horizon: float, radius: float) -> dict[str, float]:
-    """Minimum clearance of each robot over all its poses (m)."""
-    m = run.static_map
-    segments = np.asarray(m.segments, dtype=float).reshape(-1, 4)
-    discs = np.asarray(m.circles, dtype=float).reshape(-1, 3)
+def _aligned_poses(run: RunLog) -> tuple[list[float], np.ndarray]:
+    """Every pose stamp (s, sorted) and the (stamps, robots, 2) centres (m), NaN where a
+    robot's pose at that stamp is not in the log; robots in ``run.robots`` order."""
     names = list(run.robots)
     stamps = sorted({round(t, 9) for s in run.robots.values() for t in s.pose[:, 0]})
     index = {t: k for k, t in enumerate(stamps)}
@@ -63,6 +62,16 @@ def _clearances(run: RunLog, horizon: float, radius: float) -> dict[str, float]:
         p = run.robots[n].pose
         rows = [index[round(t, 9)] for t in p[:, 0]]
         pos[rows, j] = p[:, 1:3]
+    return stamps, pos
+
+
+def _clearances(run: RunLog, pos: np.ndarray, horizon: float, radius: float) -> dict[str, float]:
+    """Minimum clearance of each robot over all its poses (m); ``pos`` from
+    :func:`_aligned_poses`."""
+    m = run.static_map
+    segments = np.asarray(m.segments, dtype=float).reshape(-1, 4)
+    discs = np.asarray(m.circles, dtype=float).reshape(-1, 3)
+    names = list(run.robots)
     flat = pos.reshape(-1, 2)
     best = np.full(flat.shape[0], horizon)
     valid = ~np.isnan(flat[:, 0])
@@ -84,17 +93,72 @@ def _clearances(run: RunLog, horizon: float, radius: float) -> dict[str, float]:
     return {n: float(np.nanmin(clear[:, j])) for j, n in enumerate(names)}
 
 
+def _reach(series: Any) -> tuple[float | None, float]:
+    """(t_reach s or None, final distance m) of one robot from its poses and goals."""
+    p = series.pose
+    if not p.shape[0]:
+        return None, math.nan
+    look = p[:, 1:3] + LOOKAHEAD * np.column_stack([np.cos(p[:, 3]), np.sin(p[:, 3])])
+    goal = _goal_at(series, p[:, 0], series.goal if not series.goals.shape[0] else None)
+    gap = look - goal
+    near = np.flatnonzero(gap[:, 0] ** 2 + gap[:, 1] ** 2 <= GOAL_TOLERANCE**2)
+    t_reach = float(round(p[near[0], 0], 9)) if near.size else None
+    return t_reach, float(np.hypot(*gap[-1]))
+
+
+def _books(
+    run: RunLog, stamps: list[float], pos: np.ndarray, t_reach: dict[str, float | None], dt: float
+) -> tuple[dict[str, outcome.RobotBook], np.ndarray | None]:
+    """The outcome's books of every robot, fed as the world feeds them: each filter record
+    before the last stamp, and the stall check at every stamp; and the final motion."""
+    end = stamps[-1] if stamps else 0.0
+    books = {n: outcome.RobotBook() for n in run.robots}
+    for n, s in run.robots.items():
+        book = books[n]
+        book.variant = s.variant
+        for t, _k_cir, hold, u, u_nom, k_sts, fault in s.filter:
+            if t >= end - 1e-9:
+                continue  # answers the final state, after the last step
+            book.add_record(
+                stamp=float(t),
+                variant=s.variant,
+                hold=hold > 0.5,
+                k_sts=float(k_sts),
+                speed=float(u),
+                nominal_speed=float(u_nom),
+                status=outcome.FAULT_STATUSES[0] if fault > 0.5 else "",
+                period=dt,
+                reached_at=t_reach[n],
+            )
+    watch = outcome.StallWatch(len(run.robots), dt)
+    names = list(run.robots)
+    for k, t in enumerate(stamps):
+        watch.push(pos[k])
+        moved = watch.moved()
+        if moved is None:
+            continue
+        for j in np.flatnonzero(outcome.still_mask(moved)):
+            reached = t_reach[names[j]]
+            books[names[j]].watch(
+                t, moved[j], reached if reached is not None and reached <= t else None
+            )
+    return books, watch.moved()
+
+
 def summarize(run: RunLog) -> dict:
-    """The summary of ``run`` (same fields as ``zencbf run --summary`` where they apply)."""
+    """The summary of ``run``: the world's summary (:func:`world.outcome.run_summary`)
+    recomputed from the log. ``timeouts`` and ``bad_messages`` are the world's own and
+    not in a log: they read None here."""
     if run.static_map is None:
         raise ValueError(f"{run.path} has no map message (zencbf_msgs/StaticMap); not a run log?")
     try:
         sc = parse_scenario(run.static_map.scenario_toml, source=f"{run.path} (map)")
         horizon, dt, expect = sc.lidar.range, sc.dt, sc.expect
     except ScenarioError:
-        horizon, dt, expect = 0.5, 0.02, None
+        horizon, dt, expect = 0.5, 0.02, Expect()
     radius = float(run.static_map.robot_radius or 0.1)
-    clearance = _clearances(run, horizon, radius)
+    stamps, pos = _aligned_poses(run)
+    clearance = _clearances(run, pos, horizon, radius)
     contact_starts: dict[str, list[str]] = {n: [] for n in run.robots}
     lost = dict.fromkeys(run.robots, 0)
     joined = dict.fromkeys(run.robots, 0)
@@ -107,61 +171,72 @@ def summarize(run: RunLog) -> dict:
             lost[ev.robot] += 1
         elif ev.kind == "agent_joined":
             joined[ev.robot] += 1
+    reach = {n: _reach(s) for n, s in run.robots.items()}
+    books, moved_last = _books(run, stamps, pos, {n: r[0] for n, r in reach.items()}, dt)
     robots = []
-    end = max((s.pose[-1, 0] for s in run.robots.values() if s.pose.shape[0]), default=0.0)
-    for n, s in run.robots.items():
+    for j, (n, s) in enumerate(run.robots.items()):
         p = s.pose
-        t_reach, final_distance = None, math.nan
-        if p.shape[0]:
-            look = p[:, 1:3] + LOOKAHEAD * np.column_stack([np.cos(p[:, 3]), np.sin(p[:, 3])])
-            goal = _goal_at(s, p[:, 0], s.goal if not s.goals.shape[0] else None)
-            gap = look - goal
-            near = np.flatnonzero(gap[:, 0] ** 2 + gap[:, 1] ** 2 <= GOAL_TOLERANCE**2)
-            t_reach = float(round(p[near[0], 0], 9)) if near.size else None
-            final_distance = float(np.hypot(*gap[-1]))
-        f = s.filter
-        circulating = (f[:, 2] > 0.5) | (f[:, 5] > 0.0) if f.shape[0] else np.zeros(0, bool)
+        book = books[n]
+        book.agent_lost, book.restarts = lost[n], max(0, joined[n] - 1)
         obstacle = sum(o.startswith("obstacles[") for o in contact_starts[n])
-        robots.append(
-            {
-                "name": n,
-                "variant": s.variant,
-                "reached": t_reach is not None,
-                "t_reach": t_reach,
-                "final_distance": final_distance,
-                "min_clearance": clearance.get(n, math.inf),
-                "contacts": len(contact_starts[n]),
-                "obstacle_contacts": obstacle,
-                "robot_contacts": len(contact_starts[n]) - obstacle,
-                "path_length": float(np.hypot(*np.diff(p[:, 1:3], axis=0).T).sum())
-                if p.shape[0] > 1
-                else 0.0,
-                "circulation_s": round(float(circulating[f[:, 0] < end - 1e-9].sum()) * dt, 9),
-                "agent_lost": lost[n],
-                "restarts": max(0, joined[n] - 1),
-            }
+        moved = None if moved_last is None or math.isnan(moved_last[j]) else float(moved_last[j])
+        entry = outcome.robot_summary(
+            n,
+            book,
+            t_reach=reach[n][0],
+            final_distance=reach[n][1],
+            min_clearance=clearance.get(n, math.inf),
+            obstacle_contacts=obstacle,
+            robot_contacts=len(contact_starts[n]) - obstacle,
+            path_length=float(np.hypot(*np.diff(p[:, 1:3], axis=0).T).sum())
+            if p.shape[0] > 1
+            else 0.0,
+            moved_last=moved,
         )
+        entry["timeouts"] = entry["bad_messages"] = None
+        robots.append(entry)
     contacts = sum(r["obstacle_contacts"] for r in robots)
     contacts += sum(r["robot_contacts"] for r in robots) // 2
-    reached_all = bool(robots) and all(r["reached"] for r in robots)
-    t_reach = {r["name"]: r["t_reach"] for r in robots}
-    violations = expect.violations(t_reach, contacts) if expect is not None else []
-    variants = sorted({r["variant"] for r in robots if r["variant"]})
     finished = any(ev.kind == "run_finished" for ev in run.events)
-    return {
-        "scenario": run.static_map.scenario,
-        "variant": ",".join(variants),
-        "success": reached_all and contacts == 0,
-        "sim_s": round(float(end), 9),
-        "wall_s": float("nan"),
-        "contacts": contacts,
-        "expect_ok": not violations,
-        "violations": violations,
-        "complete": finished and not run.problems,
-        "problems": list(run.problems),
-        "log": run.path,
-        "robots": robots,
-    }
+    summary = outcome.run_summary(
+        scenario_name=run.static_map.scenario,
+        expect=expect,
+        robots=robots,
+        contacts=contacts,
+        sim_s=float(stamps[-1]) if stamps else 0.0,
+        ticks=len(stamps) - 1 if stamps else 0,
+        clock=_run_clock(run),
+        wall_s=math.nan,
+        loop_s=0.0,
+        latency_s=[],
+        events=[
+            {
+                "t": ev.header.stamp.sec + ev.header.stamp.nanosec * 1e-9,
+                "kind": ev.kind,
+                "robot": ev.robot,
+                "other": ev.other,
+            }
+            for ev in run.events
+        ],
+    )
+    summary.update(
+        success=bool(robots) and summary["success"],
+        complete=finished and not run.problems,
+        problems=list(run.problems),
+        log=run.path,
+    )
+    return summary
+
+
+def _run_clock(run: RunLog) -> str:
+    """The clock the run used, from the run parameters the launcher recorded, if any."""
+    raw = run.metadata.get(METADATA_NAME, {}).get("run")
+    if raw:
+        try:
+            return str(json.loads(raw).get("clock", ""))
+        except (ValueError, AttributeError):
+            return ""
+    return ""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

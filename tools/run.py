@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.registry import add_set_argument
+from tools.controllers import with_controllers
 from world.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
@@ -62,6 +64,7 @@ class Child:
     essential: bool = True
     restarts: int = 0
     reported: bool = False
+    ends_itself: bool = False  # exits 0 by itself at the end of the run (the recorder)
 
 
 @dataclass
@@ -157,7 +160,8 @@ class Launcher:
                 },
             }
             rec_args += ["--meta", f"run={json.dumps(run_params)}"]
-            self.start("recorder", [*rec_args, "--quiet", *conn("recorder")], essential=False)
+            rec_args += ["--quiet", "--until-run-finished", *conn("recorder")]
+            self.start("recorder", rec_args, essential=False).ends_itself = True
         if cfg.view:
             view_args = ["view", *conn("viewer"), "--port", str(cfg.view_port)]
             view_args += ["--url-file", str(self.viewer_url_file)]
@@ -193,8 +197,17 @@ class Launcher:
         for c in self.children:
             if c.name != "world" and not c.reported and c.proc.poll() is not None:
                 c.reported = True
-                dead.append(c)
+                if not (c.ends_itself and c.proc.returncode == 0):
+                    dead.append(c)
         return dead
+
+    def wait_recorder(self, timeout: float = 10.0) -> None:
+        """After the world ended: let the recorder take the run's last messages (it stops
+        by itself once it has the ``run_finished`` event) before anything else stops."""
+        for c in self.children:
+            if c.name == "recorder" and c.proc.poll() is None:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    c.proc.wait(timeout=timeout)
 
     def stop_all(self, *, grace: float = 3.0, keep: tuple[str, ...] = ()) -> None:
         """SIGTERM every child still running but ``keep`` (recorder last), then SIGKILL."""
@@ -364,6 +377,8 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
             if progress is not None:
                 progress.stop()
                 progress.show(final=True)
+            if failure is None:
+                launcher.wait_recorder()
             launcher.stop_all(keep=("viewer",) if cfg.view and failure is None else ())
             launcher.close()
             signal.signal(signal.SIGINT, previous)
@@ -417,7 +432,12 @@ def _outcome(
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="built-in scenario name (see `zencbf scenarios`) or path")
-    parser.add_argument("--variant", help="filter variant for every robot (overrides the file)")
+    parser.add_argument(
+        "--variant",
+        help="controller for every robot (overrides the file): a built-in (ce-cbf, "
+        "ce-cbf-paper, circulation, cbf-qp), module.path:ClassName or an entry-point name",
+    )
+    add_set_argument(parser, scope="every robot")
     parser.add_argument("--duration", type=float, help="simulated seconds (overrides the file)")
     parser.add_argument(
         "--lidar-model", help='LiDAR fault model for every robot, e.g. "robotarium" (overrides)'
@@ -469,10 +489,11 @@ def main(args: argparse.Namespace) -> int:
             lidar["model"] = args.lidar_model
         if args.lidar_seed is not None:
             lidar["seed"] = args.lidar_seed
-        if args.variant is not None or args.duration is not None or lidar:
-            scenario = scenario.with_overrides(
-                duration=args.duration, variant=args.variant, lidar=lidar or None
-            )
+        if args.duration is not None or lidar:
+            scenario = scenario.with_overrides(duration=args.duration, lidar=lidar or None)
+        scenario, notes = with_controllers(scenario, variant=args.variant, sets=dict(args.set))
+        for note in notes:
+            print(f"note: {note}", file=sys.stderr)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR

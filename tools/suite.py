@@ -1,12 +1,16 @@
-"""``zencbf suite``: the deadlock benchmark suite through the real distributed stack.
+"""``zencbf suite``: the deadlock benchmark suite, through the real distributed stack
+or in process.
 
 Runs every (variant, family, seed) of the plan as one ``zencbf run`` (router, world,
-one agent process per robot; lockstep clock), then reports per variant and family:
-success rate, contacts, minimum clearance, mean time to goal of the robots that
-reached it, slowdown (|u| / |u_nom| while driving to the goal), and how the robots
-that did not arrive failed: *deadlock* (standing still: less than 5 cm of net motion
-in the last 5 s) or *livelock* (still moving and circulating when the time budget
-ended).
+one agent process per robot; lockstep clock), or with ``--in-process`` as one
+:func:`tools.local.run_local` (same physics, LiDAR and controllers, no Zenoh, several
+times faster). A variant is any controller name (:mod:`agents.registry`): a built-in,
+``module.path:ClassName`` or an entry point. Reports per variant and family: success
+rate, contacts, minimum clearance, mean time to goal of the robots that reached it,
+slowdown (|u| / |u_nom| while driving to the goal), and how the robots that did not
+arrive failed (:mod:`world.outcome`, the world's own summary fields): *deadlock*
+(standing still: less than 5 cm of net motion in the last 5 s) or *livelock* (still
+moving and circulating when the time budget ended).
 
 Output: a markdown table (``--md``), JSON with every run's summary (``--json``), and
 a progress bar on stderr (runs done / total, ETA). Families: see
@@ -25,27 +29,24 @@ import contextlib
 import json
 import os
 import platform
-import struct
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from schemas.peek import peek_filter, peek_pose_xy
+from agents.registry import add_set_argument
 from tools.suite_families import FAMILIES, FamilyError, family
+from world.outcome import STILL_FOR, STILL_SPEED
+from world.scenario import ScenarioError
 
 #: Variants run by default, the default first.
 DEFAULT_VARIANTS: tuple[str, ...] = ("ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp")
 #: The CI slice: family -> seeds (0 .. n-1).
 QUICK_PLAN = "swap-8:3,trap-random:1,nonconvex-paper:1"
-#: A robot whose net motion over DEADLOCK_AFTER s is below STILL_SPEED x that (m/s)
-#: stands still (the world's ``deadlock`` uses the same rule, world/node.py).
-STILL_SPEED = 0.01
-DEADLOCK_AFTER = 5.0
 
 
 # ---------------------------------------------------------------------------
@@ -109,231 +110,25 @@ def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, int]]) -> l
 
 
 # ---------------------------------------------------------------------------
-# Watching a run: per-robot series from Zenoh
+# Metrics (pure functions of a run's summary; the outcome is world.outcome's)
 # ---------------------------------------------------------------------------
 
 
-def filter_fields(data: bytes) -> tuple[float, float, float, bool]:
-    """``(stamp s, |u|, |u_nom|, circulating)`` of a CDR ``FilterRecord``, read in place
-    (:func:`schemas.peek.peek_filter`); ``circulating`` is ``hold or k_sts > 0``.
-
-    Raises:
-        schemas.codec.DecodeError: not a readable FilterRecord.
-    """
-    f = peek_filter(data)
-    return f.stamp, f.speed, f.nominal_speed, bool(f.hold or f.k_sts > 0.0)
-
-
-def pose_fields(data: bytes) -> tuple[float, float, float]:
-    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped`` (:func:`schemas.peek.peek_pose_xy`)."""
-    return peek_pose_xy(data)
-
-
-@dataclass
-class RobotSeries:
-    """What the suite saw of one robot during a run.
-
-    ``filter_t`` (s): stamps of its filter records, with ``u`` and ``u_nom`` (m/s,
-    the 2-norms of the rectified and nominal single-integrator inputs) and
-    ``circulating`` (hold or k_sts > 0). ``pose_t`` (s), ``x``, ``y`` (m): its poses.
-    """
-
-    filter_t: list[float] = field(default_factory=list)
-    u: list[float] = field(default_factory=list)
-    u_nom: list[float] = field(default_factory=list)
-    circulating: list[bool] = field(default_factory=list)
-    pose_t: list[float] = field(default_factory=list)
-    x: list[float] = field(default_factory=list)
-    y: list[float] = field(default_factory=list)
-
-
-class Observer:
-    """Subscribes to every robot's ``filter`` and ``pose`` of a run and keeps the series.
-
-    Stands in for world-side fields the summary does not have yet (see
-    docs/suite.md, "What the world could compute").
-    """
-
-    def __init__(self, endpoint: str, prefix: str) -> None:
-        self.endpoint, self.prefix = endpoint, prefix
-        self.robots: dict[str, RobotSeries] = {}
-        self.bad = 0
-        self._session: Any = None
-
-    def _series(self, robot: str) -> RobotSeries:
-        s = self.robots.get(robot)
-        if s is None:
-            s = self.robots[robot] = RobotSeries()
-        return s
-
-    def open(self) -> None:
-        """Connect to the run's router and subscribe (before the run starts)."""
-        import zenoh
-
-        from schemas import keys
-        from tools.zenoh_conf import make_config
-
-        def on(reader: Callable[[bytes], tuple], store: Callable[[RobotSeries, tuple], None]):
-            def callback(sample: zenoh.Sample) -> None:
-                try:
-                    robot = keys.parse_key(self.prefix, str(sample.key_expr))[0]
-                    fields = reader(sample.payload.to_bytes())
-                except (ValueError, struct.error):
-                    self.bad += 1
-                    return
-                store(self._series(robot), fields)
-
-            return callback
-
-        def store_filter(s: RobotSeries, f: tuple) -> None:
-            s.filter_t.append(f[0])
-            s.u.append(f[1])
-            s.u_nom.append(f[2])
-            s.circulating.append(f[3])
-
-        def store_pose(s: RobotSeries, f: tuple) -> None:
-            s.pose_t.append(f[0])
-            s.x.append(f[1])
-            s.y.append(f[2])
-
-        self._session = zenoh.open(make_config(connect=[self.endpoint]))
-        for topic, reader, store in (
-            ("filter", filter_fields, store_filter),
-            ("pose", pose_fields, store_pose),
-        ):
-            key = keys.all_robots_key(self.prefix, topic)
-            self._session.declare_subscriber(key, on(reader, store))
-
-    def close(self) -> None:
-        if self._session is not None:
-            with contextlib.suppress(Exception):
-                self._session.close()
-            self._session = None
-
-
-# ---------------------------------------------------------------------------
-# Metrics (pure functions of a summary and the series)
-# ---------------------------------------------------------------------------
-
-
-def slowdown(
-    t: Sequence[float], u: Sequence[float], u_nom: Sequence[float], t_reach: float | None
-) -> float | None:
-    """``sum |u| / sum |u_nom|`` over the filter steps before ``t_reach`` (all when None).
-
-    1.0: the filter let the nominal input through; 0.5: it halved the speed on
-    average. None when the nominal input was zero throughout (or no steps).
-    A ratio of sums, not a mean of ratios: near the goal ``|u_nom|`` goes to 0 and
-    single-step ratios would be meaningless.
-    """
-    num = den = 0.0
-    for ti, ui, ni in zip(t, u, u_nom, strict=True):
-        if t_reach is None or ti < t_reach:
-            num += ui
-            den += ni
-    return num / den if den > 0 else None
-
-
-def _stall_moves(
-    t: Sequence[float], x: Sequence[float], y: Sequence[float], window: float
-) -> tuple[Any, Any]:
-    """Stamps with a full ``window`` behind them, and the net displacement (m) over it."""
-    import numpy as np
-
-    ta = np.asarray(t, dtype=float)
-    if ta.size < 2:
-        return ta[:0], ta[:0]
-    xy = np.column_stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)])
-    back = np.searchsorted(ta, ta - window - 1e-9)  # first pose at or after t - window
-    full = ta - ta[0] >= window - 1e-9
-    moved = np.hypot(*(xy - xy[back]).T)
-    return ta[full], moved[full]
-
-
-def first_stall(
-    t: Sequence[float],
-    x: Sequence[float],
-    y: Sequence[float],
-    *,
-    window: float = DEADLOCK_AFTER,
-    speed: float = STILL_SPEED,
-) -> float | None:
-    """First stamp (s) at which the robot had moved less than ``speed * window`` m
-    (net) over the ``window`` s before it, from poses at stamps ``t``; None if never.
-
-    Net displacement, so dithering in place counts as standing still (the world's
-    ``deadlock_at`` uses the same rule).
-    """
-    stamps, moved = _stall_moves(t, x, y, window)
-    hits = (moved < speed * window).nonzero()[0]
-    return float(stamps[hits[0]]) if hits.size else None
-
-
-def moved_at_end(
-    t: Sequence[float], x: Sequence[float], y: Sequence[float], *, window: float = DEADLOCK_AFTER
-) -> float | None:
-    """Net displacement (m) over the last ``window`` s of the poses; None if shorter."""
-    _, moved = _stall_moves(t, x, y, window)
-    return float(moved[-1]) if moved.size else None
-
-
-def robot_outcome(robot: dict, series: RobotSeries | None) -> dict:
-    """One robot's suite metrics from its summary entry, its observed series, or both.
-
-    The world's own fields (``slowdown``, ``deadlock``, ``deadlock_at``, ``livelock``)
-    win over the series. ``failure`` says how a robot that did not reach its goal
-    failed, one of:
-
-    * ``"deadlock"``: it stands still at the end (net motion over the last
-      :data:`DEADLOCK_AFTER` s below ``STILL_SPEED * DEADLOCK_AFTER``); or, when the
-      end is not known, it stood still like that at some point (world ``deadlock``);
-    * ``"livelock"``: it still moves at the end and is circulating (hold or
-      k_sts > 0; never for ``cbf-qp``, which has no circulation);
-    * ``"late"``: neither: still driving when the time budget ended;
-    * None: not known (neither the world nor the series says).
-    """
-    reached = bool(robot.get("reached"))
-    t_reach = robot.get("t_reach")
-    variant = robot.get("variant", "")
-    out: dict[str, Any] = {
+def robot_outcome(robot: dict) -> dict:
+    """One robot's suite metrics: its summary entry's outcome fields
+    (:func:`world.outcome.robot_summary`)."""
+    return {
         "name": robot.get("name"),
-        "reached": reached,
-        "t_reach": t_reach,
+        "reached": bool(robot.get("reached")),
+        "t_reach": robot.get("t_reach"),
         "slowdown": robot.get("slowdown"),
         "deadlock_at": robot.get("deadlock_at"),
-        "moved_last_s": None,
-        "circulating_at_end": None,
+        "moved_last_s": robot.get("moved_last_s"),
+        "failure": robot.get("failure"),
+        "deadlock": bool(robot.get("deadlock")),
+        "livelock": bool(robot.get("livelock")),
+        "controller_faults": int(robot.get("controller_faults", 0)),
     }
-    stalled = robot.get("deadlock")  # stood still at some point, never reached
-    circulating = robot.get("livelock")  # not reached, circulating at the end
-    if series is not None:
-        if out["slowdown"] is None and series.filter_t:
-            out["slowdown"] = slowdown(series.filter_t, series.u, series.u_nom, t_reach)
-        if series.circulating:
-            out["circulating_at_end"] = series.circulating[-1] and variant != "cbf-qp"
-        if not reached and len(series.pose_t) >= 2:
-            out["moved_last_s"] = moved_at_end(series.pose_t, series.x, series.y)
-            if "deadlock" not in robot:
-                out["deadlock_at"] = first_stall(series.pose_t, series.x, series.y)
-                stalled = out["deadlock_at"] is not None
-        if circulating is None and out["circulating_at_end"] is not None:
-            circulating = not reached and out["circulating_at_end"]
-    failure = None
-    if not reached:
-        moved = out["moved_last_s"]
-        still_at_end = None if moved is None else moved < STILL_SPEED * DEADLOCK_AFTER
-        if still_at_end or (still_at_end is None and stalled):
-            failure = "deadlock"
-        elif circulating:
-            failure = "livelock"
-        elif stalled:
-            failure = "deadlock"
-        elif stalled is not None and circulating is not None:
-            failure = "late"
-    out["failure"] = failure
-    out["deadlock"] = failure == "deadlock"
-    out["livelock"] = failure == "livelock"
-    return out
 
 
 def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
@@ -350,7 +145,7 @@ def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
         "slowdown": [o["slowdown"] for o in outcomes if o.get("slowdown") is not None],
         "deadlocks": sum(1 for o in outcomes if o.get("deadlock")),
         "livelocks": sum(1 for o in outcomes if o.get("livelock")),
-        "unknown": sum(1 for o in outcomes if not o["reached"] and o.get("failure") is None),
+        "controller_faults": sum(o.get("controller_faults", 0) for o in outcomes),
         "sim_s": summary.get("sim_s"),
     }
 
@@ -381,7 +176,7 @@ def aggregate(results: Sequence[dict]) -> list[dict]:
                 "slowdown": sum(slow) / len(slow) if slow else None,
                 "deadlocks": sum(x["deadlocks"] for x in ran),
                 "livelocks": sum(x["livelocks"] for x in ran),
-                "unknown": sum(x["unknown"] for x in ran),
+                "controller_faults": sum(x.get("controller_faults", 0) for x in ran),
                 "wall_s": sum(r["wall_s"] for r in runs),
             }
         )
@@ -406,12 +201,12 @@ def markdown_table(rows: Sequence[dict]) -> str:
     lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         errors = f" ({r['errors']} failed to run)" if r["errors"] else ""
-        unknown = f" (+{r['unknown']}?)" if r["unknown"] else ""
+        faults = f" ({r['controller_faults']} controller faults)" if r["controller_faults"] else ""
         lines.append(
             f"| {r['variant']} | {r['family']} | {r['runs']}{errors} | {r['success_pct']:.0f} % "
             f"| {r['contacts']} | {_num(r['min_clearance'], '.3f')} "
             f"| {_num(r['mean_t_goal'], '.1f')} | {_num(r['slowdown'], '.2f')} "
-            f"| {r['deadlocks']}{unknown} | {r['livelocks']} | {r['wall_s']:.0f} |"
+            f"| {r['deadlocks']} | {r['livelocks']}{faults} | {r['wall_s']:.0f} |"
         )
     return "\n".join(lines)
 
@@ -489,8 +284,9 @@ def markdown_report(rows: Sequence[dict], meta: dict) -> str:
         "success: every robot at its goal and no contact; min clearance over all runs; "
         "mean t_goal over robots that reached their goal; slowdown: sum |u| / sum |u_nom| "
         "before the goal, mean over robots; deadlocks / livelocks: robots not at their goal "
-        f"standing still (moved < {STILL_SPEED * DEADLOCK_AFTER * 100:g} cm in "
-        f"{DEADLOCK_AFTER:g} s) / still moving and circulating at the end; see docs/suite.md.",
+        f"standing still (moved < {STILL_SPEED * STILL_FOR * 100:g} cm in "
+        f"{STILL_FOR:g} s) / still moving and circulating at the end (world/outcome.py); "
+        "see docs/suite.md.",
         "",
     ]
     return "\n".join(lines)
@@ -602,83 +398,37 @@ def expected_cost(n_robots: int, duration: float) -> float:
     return 2.0 + 0.05 * n_robots * duration
 
 
-def start_router(*, attempts: int = 3, wait: float = 10.0) -> tuple[Any, str | None]:
-    """Start ``zencbf router`` on a free loopback port; return (process, endpoint).
+def execute(
+    spec: RunSpec, *, in_process: bool = False, sets: Mapping[str, Any] | None = None
+) -> dict:
+    """Run ``spec``, through the real stack or in process; return its result record
+    (JSON-ready).
 
-    Waits until the port accepts connections (a Zenoh client would otherwise wait
-    for it forever); tries another port when the router dies (someone took the
-    port first). Returns ``(None, None)`` and warns when no router came up.
+    ``sets``: controller parameters for every robot (``--set``).
     """
-    import socket
+    from tools.controllers import with_controllers
 
-    from tools.run import free_port, zencbf_command
-
-    for _ in range(attempts):
-        port = free_port()
-        endpoint = f"tcp/127.0.0.1:{port}"
-        proc = subprocess.Popen(
-            zencbf_command("router", "--listen", endpoint),
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-        deadline = time.monotonic() + wait
-        while proc.poll() is None and time.monotonic() < deadline:
-            with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.5):
-                return proc, endpoint
-            time.sleep(0.05)
-        stop_process(proc)
-    print("warning: no router for the observer; this run is not observed", file=sys.stderr)
-    return None, None
-
-
-def stop_process(proc: subprocess.Popen, *, grace: float = 3.0) -> None:
-    """SIGTERM ``proc``, SIGKILL it after ``grace`` s; wait for it."""
-    if proc.poll() is None:
-        proc.terminate()
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
-def execute(spec: RunSpec, *, observe: bool = True) -> dict:
-    """Run ``spec`` through the real stack; return its result record (JSON-ready).
-
-    With ``observe`` the suite starts the run's router itself and watches every
-    robot's poses and filter records (:class:`Observer`) for the metrics the
-    world's summary lacks.
-    """
-    from tools.run import RunConfig, run_scenario
-
-    scenario = family(spec.family).generate(spec.seed).with_overrides(variant=spec.variant)
     t0 = time.monotonic()
-    prefix = "suite"
-    router = observer = None
-    endpoint = None
+    scenario = family(spec.family).generate(spec.seed)
     try:
-        if observe:
-            router, endpoint = start_router()
-        if router is not None and endpoint is not None:
-            observer = Observer(endpoint, prefix)
-            observer.open()
+        scenario, _ = with_controllers(scenario, variant=spec.variant, sets=sets)
+    except ScenarioError as exc:
+        print(f"error: {spec.label}: {exc}", file=sys.stderr)
+        code, summary = 2, None
+    else:
+        if in_process:
+            from tools.local import run_local
+
+            summary = run_local(scenario)
+            code = 0 if summary["expect_ok"] else 1
         else:
-            endpoint = None  # unobserved: the launcher starts its own router
-        code, summary = run_scenario(
-            RunConfig(
-                scenario=scenario, progress=False, record=None, endpoint=endpoint, prefix=prefix
+            from tools.run import RunConfig, run_scenario
+
+            code, summary = run_scenario(
+                RunConfig(scenario=scenario, progress=False, record=None, prefix="suite")
             )
-        )
-    finally:
-        if observer is not None:
-            observer.close()
-        if router is not None:
-            stop_process(router)
-    series = observer.robots if observer is not None else {}
     robots = summary.get("robots", []) if summary else []
-    outcomes = [robot_outcome(r, series.get(r["name"])) for r in robots]
+    outcomes = [robot_outcome(r) for r in robots]
     return {
         **asdict(spec),
         "scenario": scenario.name,
@@ -715,7 +465,8 @@ def run_suite(
     specs: Sequence[RunSpec],
     *,
     jobs: int = 1,
-    observe: bool = True,
+    in_process: bool = False,
+    sets: Mapping[str, Any] | None = None,
     on_result: Callable[[int, dict], None] | None = None,
     progress: ProgressBar | None = None,
 ) -> tuple[list[dict], bool]:
@@ -735,7 +486,7 @@ def run_suite(
             for i, spec in enumerate(specs):
                 if progress is not None:
                     progress.began(spec.label)
-                result = execute(spec, observe=observe)
+                result = execute(spec, in_process=in_process, sets=sets)
                 if result["exit_code"] == 130:
                     interrupted = True
                     break
@@ -748,7 +499,10 @@ def run_suite(
 
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(execute, s, observe=observe): i for i, s in enumerate(specs)}
+            futures = {
+                pool.submit(execute, s, in_process=in_process, sets=sets): i
+                for i, s in enumerate(specs)
+            }
             try:
                 for fut in cf.as_completed(futures):
                     result = fut.result()
@@ -801,22 +555,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="exit 1 only when a run of these variants fails (default: every variant run)",
     )
     parser.add_argument(
-        "--no-observe",
+        "--in-process",
         action="store_true",
-        help="do not watch poses and filter records (slowdown and deadlock then come "
-        "from the world's summary only, if it has them)",
+        help="run each scene in this process (tools/local.py: same physics, LiDAR and "
+        "controllers, no Zenoh) instead of through the stack",
     )
+    add_set_argument(parser, scope="every robot of every variant")
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
 
 
 def main(args: argparse.Namespace) -> int:
-    from agents.params import VARIANTS
+    from agents.controller import ControllerError
+    from agents.registry import resolve
 
     variants_given = args.variants != ",".join(DEFAULT_VARIANTS)
     variants = _csv(args.variants) if (variants_given or not args.quick) else ["ce-cbf"]
-    unknown = [v for v in variants if v not in VARIANTS]
-    if unknown or not variants:
-        print(f"error: unknown variant(s) {unknown}; known: {', '.join(VARIANTS)}", file=sys.stderr)
+    if not variants:
+        print("error: no variants given, e.g. --variants ce-cbf,my_mod:Mine", file=sys.stderr)
+        return 2
+    try:
+        for v in variants:
+            resolve(v)
+    except ControllerError as exc:
+        print(f"error: --variants: {exc}", file=sys.stderr)
         return 2
     if args.seeds < 1 or args.jobs < 1:
         print("error: --seeds and --jobs must be >= 1", file=sys.stderr)
@@ -864,7 +625,12 @@ def main(args: argparse.Namespace) -> int:
     bar.start()
     try:
         results, interrupted = run_suite(
-            specs, jobs=args.jobs, observe=not args.no_observe, on_result=on_result, progress=bar
+            specs,
+            jobs=args.jobs,
+            in_process=args.in_process,
+            sets=dict(args.set),
+            on_result=on_result,
+            progress=bar,
         )
     finally:
         bar.stop()

@@ -47,11 +47,10 @@ from schemas.helpers import clock_msg, header, point_msg, point_xy
 from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
 from schemas.peek import peek_filter, peek_twist
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from world import outcome
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
 
-#: a robot away from its goal slower than this (m/s) for STILL_FOR s is deadlocked
-STILL_SPEED, STILL_FOR = 0.01, 5.0
 #: default wall-clock timeouts (s) of the two clocks
 DEFAULT_TIMEOUT = {"lockstep": 2.0, "realtime": 0.5}
 
@@ -82,25 +81,15 @@ def _stamp_key(t: Time) -> tuple[int, int]:
 
 
 @dataclass
-class RobotBook:
-    """What the world process learns about one robot beyond physics."""
+class RobotBook(outcome.RobotBook):
+    """What the world process learns about one robot beyond physics: the outcome's
+    bookkeeping (:class:`world.outcome.RobotBook`) and the agent's link."""
 
     live: bool = False
     ever_live: bool = False
-    agent_lost: int = 0
-    restarts: int = 0
-    timeouts: int = 0
-    circulation_s: float = 0.0
-    variant: str = ""
     last_cmd: tuple[float, float] = (0.0, 0.0)
     last_cmd_wall: float = -math.inf
-    bad_messages: int = 0
     matched: bool = False
-    sum_u: float = 0.0
-    sum_u_nom: float = 0.0
-    circulating: bool = False
-    circulating_t: float = -math.inf
-    deadlock_at: float | None = None
 
 
 @dataclass
@@ -168,8 +157,8 @@ class WorldNode:
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
         self._end_stamp: tuple[int, int] | None = None
-        window = max(1, int(round(STILL_FOR / scenario.dt)))
-        self._still_window = np.zeros((len(self.names), window, 2))
+        self._stall = outcome.StallWatch(len(self.names), scenario.dt)
+        self._stall.push(self.sim.poses()[:, :2])
         self._scan_sent: dict[tuple[int, int], float] = {}
         self._scan_queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._latency: list[float] = []
@@ -262,20 +251,21 @@ class WorldNode:
                 self._event("goal_changed", robot, x=xy[0], y=xy[1])
             return None
         if item.tag == "filter":
-            book.variant = msg.variant
             if self._end_stamp is not None and (msg.sec, msg.nanosec) >= self._end_stamp:
+                book.variant = msg.variant
                 return None  # answers the final state, after the last step
-            # cbf-qp has no circulation row: its k_sts is only informative.
-            circulating = bool(msg.hold or (msg.k_sts > 0.0 and msg.variant != "cbf-qp"))
-            if circulating:
-                book.circulation_s += self.scenario.dt
-            t = msg.stamp
-            if t >= book.circulating_t:
-                book.circulating, book.circulating_t = circulating, t
             reached = self.sim.reached_times()[self.index[robot]]
-            if not t >= reached:  # not reached (NaN) or not yet at this stamp
-                book.sum_u += msg.speed
-                book.sum_u_nom += msg.nominal_speed
+            book.add_record(
+                stamp=msg.stamp,
+                variant=msg.variant,
+                hold=msg.hold,
+                k_sts=msg.k_sts,
+                speed=msg.speed,
+                nominal_speed=msg.nominal_speed,
+                status=msg.status,
+                period=self.scenario.dt,
+                reached_at=None if math.isnan(reached) else float(reached),
+            )
             return None
         sec, nsec, v, w = msg
         if not (math.isfinite(v) and math.isfinite(w)):
@@ -410,35 +400,22 @@ class WorldNode:
             self._event("bad_command", self.names[i], detail="non-finite command replaced by 0")
 
     def _watch_progress(self) -> None:
-        """Flag a deadlock: away from its goal, the robot's centre moved less than
-        ``STILL_SPEED * STILL_FOR`` metres over the last ``STILL_FOR`` simulated seconds
-        (net displacement, so dithering in place counts as standing still)."""
-        tick = self.sim.tick
-        slot = tick % self._still_window.shape[1]
-        now = self.sim.poses()[:, :2]
-        if tick >= self._still_window.shape[1]:
-            moved = np.hypot(*(now - self._still_window[:, slot]).T)
-            reached = self.sim.reached_times()
-            for i in np.flatnonzero(moved < STILL_SPEED * STILL_FOR):
-                b = self.book[self.names[i]]
-                if b.deadlock_at is None and np.isnan(reached[i]):
-                    b.deadlock_at = self.sim.time
-                    self._event(
-                        "deadlock",
-                        self.names[i],
-                        detail=f"moved {moved[i]:.3f} m in the last {STILL_FOR} s",
-                    )
-        self._still_window[:, slot] = now
-
-    def _moved_last(self) -> list[float | None]:
-        """Per robot: how far (m) its centre is from where it was STILL_FOR - dt s ago (None
-        when the run is shorter)."""
-        window = self._still_window.shape[1]
-        if self.sim.tick < window:
-            return [None] * len(self.names)
-        # Slot tick % window holds the pose now; the next one the oldest, window - 1 ticks ago.
-        then = self._still_window[:, (self.sim.tick + 1) % window]
-        return [float(d) for d in np.hypot(*(self.sim.poses()[:, :2] - then).T)]
+        """Flag a deadlock: away from its goal, the robot stood still (net displacement
+        over the last :data:`world.outcome.STILL_FOR` s; :mod:`world.outcome`)."""
+        self._stall.push(self.sim.poses()[:, :2])
+        moved = self._stall.moved()
+        if moved is None:
+            return
+        reached = self.sim.reached_times()
+        for i in np.flatnonzero(outcome.still_mask(moved)):
+            name = self.names[i]
+            at = None if math.isnan(reached[i]) else float(reached[i])
+            if self.book[name].watch(self.sim.time, moved[i], at):
+                self._event(
+                    "deadlock",
+                    name,
+                    detail=f"moved {moved[i]:.3f} m in the last {outcome.STILL_FOR} s",
+                )
 
     def run(self) -> dict:
         """Run the scenario to its end (duration, all goals reached, or ``stop``)."""
@@ -547,78 +524,21 @@ class WorldNode:
     # ---- results --------------------------------------------------------------------
 
     def summary(self) -> dict:
-        """The run's outcome, JSON-ready (see the README for the fields)."""
-        sc = self.scenario
-        stats = self.sim.stats()
-        goals = self.sim.goals()
-        look = self.sim.lookahead_points()
-        robots = []
-        for i, (n, s) in enumerate(zip(self.names, stats, strict=True)):
-            b = self.book[n]
-            robots.append(
-                {
-                    "name": n,
-                    "variant": b.variant,
-                    "reached": s.reached_at is not None,
-                    "t_reach": s.reached_at,
-                    "final_distance": float(np.hypot(*(look[i] - goals[i]))),
-                    "min_clearance": s.min_clearance,
-                    "contacts": s.contacts,
-                    "obstacle_contacts": s.obstacle_contacts,
-                    "robot_contacts": s.robot_contacts,
-                    "path_length": s.path_length,
-                    "circulation_s": round(b.circulation_s, 9),
-                    "agent_lost": b.agent_lost,
-                    "restarts": b.restarts,
-                    "timeouts": b.timeouts,
-                    "slowdown": b.sum_u / b.sum_u_nom if b.sum_u_nom > 0 else None,
-                    "deadlock": b.deadlock_at is not None and s.reached_at is None,
-                    "deadlock_at": b.deadlock_at,
-                    "livelock": s.reached_at is None and b.circulating,
-                    "bad_messages": b.bad_messages,
-                }
-            )
-        contacts = self.sim.summary()["contacts"]
-        moved_last = self._moved_last()
-        for r, moved in zip(robots, moved_last, strict=True):
-            r["moved_last_s"] = moved
-            # Circulating at the end but standing still is a deadlock, not a livelock.
-            if r["livelock"] and moved is not None and moved < STILL_SPEED * STILL_FOR:
-                r["livelock"] = False
-                r["deadlock"] = True
-        reached_all = all(r["reached"] for r in robots)
-        exp = sc.expect
-        violations = exp.violations({r["name"]: r["t_reach"] for r in robots}, contacts)
-        variants = sorted({r["variant"] for r in robots if r["variant"]})
-        lat = np.array(self._latency) * 1e3
-        latency = {
-            "samples": int(lat.size),
-            "p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
-            "p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
-        }
-        return {
-            "scenario": sc.name,
-            "variant": ",".join(variants) if variants else "",
-            "clock": self.opt.clock,
-            "success": bool(reached_all and contacts == 0),
-            "sim_s": round(self.sim.time, 9),
-            "ticks": self.sim.tick,
-            "wall_s": self.wall_s,
-            "loop_s": self.loop_s,
-            "realtime_factor": self.sim.time / self.loop_s if self.loop_s > 0 else None,
-            "scan_to_command": latency,
-            "contacts": contacts,
-            "all_reached_at": max((r["t_reach"] for r in robots), default=None)
-            if reached_all
-            else None,
-            "expect": {"reach_all_within": exp.reach_all_within, "max_contacts": exp.max_contacts},
-            "expect_ok": not violations,
-            "violations": violations,
-            "deadlocks": sum(r["deadlock"] for r in robots),
-            "livelocks": sum(r["livelock"] for r in robots),
-            "robots": robots,
-            "events": self._event_log,
-        }
+        """The run's outcome, JSON-ready (:func:`world.outcome.run_summary`)."""
+        robots = outcome.sim_robot_summaries(self.sim, self.book, self._stall.moved())
+        return outcome.run_summary(
+            scenario_name=self.scenario.name,
+            expect=self.scenario.expect,
+            robots=robots,
+            contacts=self.sim.summary()["contacts"],
+            sim_s=self.sim.time,
+            ticks=self.sim.tick,
+            clock=self.opt.clock,
+            wall_s=self.wall_s,
+            loop_s=self.loop_s,
+            latency_s=self._latency,
+            events=self._event_log,
+        )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

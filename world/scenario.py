@@ -287,10 +287,13 @@ class Scenario:
         duration: float | None = None,
         variant: str | None = None,
         lidar: Mapping[str, Any] | None = None,
+        robot_filters: Mapping[str, Mapping[str, Any]] | None = None,
     ) -> Scenario:
         """A copy with a new ``duration`` (s), filter ``variant`` and/or ``[lidar]`` keys.
 
-        The variant replaces the scenario's and every robot's own. ``lidar`` maps
+        The variant replaces the scenario's and every robot's own. ``robot_filters``
+        maps robot names to their whole filter table (the ``[filter]`` table is then
+        emptied and each robot given its own). ``lidar`` maps
         ``[lidar]`` keys to new values (e.g. ``{"model": "robotarium", "seed": 3}``);
         a ``model`` key (None removes it) also drops the fault rates not given
         with it, so they come from the new model. The result is re-validated and
@@ -310,6 +313,14 @@ class Scenario:
             table = {k: v for k, v in table.items() if v is not None}
         if duration is not None:
             changed = dataclasses.replace(changed, duration=duration)
+        if robot_filters is not None:
+            robots = tuple(
+                dataclasses.replace(r, filter=dict(robot_filters.get(r.name, r.filter)))
+                if r.name in robot_filters
+                else dataclasses.replace(r, filter={**changed.filter, **r.filter})
+                for r in changed.robots
+            )
+            changed = dataclasses.replace(changed, filter={}, robots=robots)
         if variant is not None:
             robots = tuple(
                 dataclasses.replace(r, filter={k: v for k, v in r.filter.items() if k != "variant"})
@@ -604,24 +615,23 @@ class _Parser:
     def filter(
         self, path: str, value: Any, base_table: Mapping[str, Any] | None
     ) -> dict[str, Any] | None:
-        """Validate a filter table (keys and values via agents.params) and return it."""
+        """Check a filter table's shape and return it.
+
+        ``variant`` names the controller (a string); the other keys are its parameters,
+        which only the controller can judge: ``zencbf run``, ``zencbf suite`` and the
+        agent check them (:func:`agents.registry.check_tables`) before anything starts.
+        """
+        del base_table  # the merge is checked where the controller is known
         if not isinstance(value, dict):
             self.error(path, f"expected a table, got {_describe(value)}")
             return None
-        try:
-            from agents.params import FilterParams, ParamError
-        except ModuleNotFoundError as exc:  # the filter package is optional for the world
-            if exc.name not in ("agents", "agents.params"):
-                raise
-            return dict(value)
-        try:
-            base = None if base_table is None else FilterParams.from_mapping(base_table)
-        except ParamError:
-            base = None  # the scenario table's own problem is reported under "filter"
-        try:
-            FilterParams.from_mapping(value, base=base)
-        except ParamError as exc:
-            self.error(path, str(exc))
+        variant = value.get("variant")
+        if variant is not None and not (isinstance(variant, str) and variant.strip()):
+            self.error(
+                f"{path}.variant",
+                "expected a controller name (e.g. \"ce-cbf\" or \"my_module:MyController\"), "
+                f"got {_describe(variant)}",
+            )
             return None
         return dict(value)
 

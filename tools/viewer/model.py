@@ -28,15 +28,13 @@ from typing import Any
 import numpy as np
 
 from tools.viewer.series import Series, Stamped
+from world.outcome import STILL_FOR, is_circulating, still
 
 FREE, ACTIVE, CIRCULATING, HOLDING, UNKNOWN = range(5)
 STATE_NAMES: tuple[str, ...] = ("free", "CBF active", "circulating", "holding", "no data")
 
 #: |u - clip(u_nom)| (m/s) above which the CBF counts as active
 ACTIVE_TOL = 1e-4
-#: a robot that moved less than STUCK_DISTANCE m in the last STUCK_S s is stuck
-STUCK_S = 3.0
-STUCK_DISTANCE = 0.02
 #: the speed shown is the displacement over this many seconds
 SPEED_WINDOW_S = 0.5
 #: trail length shown (s)
@@ -57,7 +55,7 @@ def filter_state(
     """
     if hold:
         return HOLDING
-    if k_sts > 0.0:
+    if is_circulating(hold, k_sts):
         return CIRCULATING
     if status == "no_obstacle":
         return FREE
@@ -402,14 +400,15 @@ def _speed(pose: Series, t: float) -> float:
 
 
 def _stuck(pose: Series, t: float) -> bool:
+    """Stood still over the last :data:`world.outcome.STILL_FOR` s: the net displacement
+    between the poses then and now (:func:`world.outcome.still`), as the world decides."""
     span = pose.span
-    if span is None or t - span[0] < STUCK_S:
+    if span is None or t - span[0] < STILL_FOR - 1e-9:
         return False
-    w = pose.window(t - STUCK_S, t)
-    if len(w) < 2:
+    now, then = pose.at(t), pose.at(t - STILL_FOR + 1e-9)
+    if now is None or then is None:
         return False
-    moved = np.hypot(w[:, 1] - w[0, 1], w[:, 2] - w[0, 2]).max()
-    return bool(moved < STUCK_DISTANCE)
+    return still(math.hypot(now[1] - then[1], now[2] - then[2]))
 
 
 def robot_params(scenario_toml: str, names: list[str]) -> dict[str, Any]:

@@ -1,0 +1,1 @@
+"""Controllers that misbehave on purpose, for the agent's fault handling tests."""

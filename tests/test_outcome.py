@@ -1,0 +1,166 @@
+"""A run's outcome, defined once (world/outcome.py): stalls, failures, circulation, slowdown."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from world import outcome
+from world.outcome import RobotBook, StallWatch, classify, is_circulating
+
+DT = 0.02
+
+
+def _first_stall(xs: list[float]) -> float | None:
+    """Push a robot's x positions (one per tick); the first tick time it stood still."""
+    watch, book = StallWatch(1, DT), RobotBook()
+    for k, x in enumerate(xs):
+        watch.push(np.array([[x, 0.0]]))
+        moved = watch.moved()
+        if moved is not None:
+            book.watch(k * DT, moved[0], None)
+    return book.deadlock_at
+
+
+def _moving_then_still(moving_s: float, still_s: float, speed: float = 0.1) -> list[float]:
+    n_move, n_still = round(moving_s / DT), round(still_s / DT)
+    xs = [k * speed * DT for k in range(n_move + 1)]
+    return xs + [xs[-1]] * n_still
+
+
+def test_a_stall_is_first_flagged_5_s_after_the_robot_stopped():
+    assert _first_stall(_moving_then_still(10.0, 8.0)) == pytest.approx(10.0 + 4.5, abs=0.03)
+
+
+def test_dithering_in_place_is_a_stall():
+    assert _first_stall([0.02 * (k % 2) for k in range(400)]) == pytest.approx(outcome.STILL_FOR)
+
+
+def test_driving_at_2_cm_per_s_is_no_stall():
+    assert _first_stall([k * 0.02 * DT for k in range(600)]) is None
+
+
+def test_no_stall_is_known_before_one_whole_window():
+    watch = StallWatch(2, DT)
+    for _ in range(watch.window):
+        watch.push(np.zeros((2, 2)))
+    assert watch.moved() is None
+    watch.push(np.zeros((2, 2)))
+    assert watch.moved().tolist() == [0.0, 0.0]
+
+
+def test_a_robot_that_reached_its_goal_never_stalls():
+    book = RobotBook()
+    assert not book.watch(7.0, 0.0, reached_at=3.0) and book.deadlock_at is None
+
+
+def test_standing_still_at_the_end_away_from_the_goal_is_a_deadlock():
+    assert classify(reached=False, stalled=True, moved_last=0.0, circulating_at_end=True) == (
+        "deadlock"
+    )
+
+
+def test_moving_and_circulating_at_the_end_is_a_livelock_even_after_a_stall():
+    assert classify(reached=False, stalled=True, moved_last=0.4, circulating_at_end=True) == (
+        "livelock"
+    )
+
+
+def test_a_robot_that_stalled_once_and_drives_on_without_circulating_is_deadlocked():
+    assert classify(reached=False, stalled=True, moved_last=0.4, circulating_at_end=False) == (
+        "deadlock"
+    )
+
+
+def test_a_robot_still_driving_when_time_ran_out_is_late():
+    assert classify(reached=False, stalled=False, moved_last=0.4, circulating_at_end=False) == (
+        "late"
+    )
+
+
+def test_a_robot_at_its_goal_has_no_failure():
+    assert classify(reached=True, stalled=True, moved_last=0.0, circulating_at_end=True) is None
+
+
+def test_a_step_circulates_when_held_or_its_circulation_bound_is_positive():
+    assert is_circulating(True, -1.0) and is_circulating(False, 0.01)
+    assert not is_circulating(False, 0.0)
+
+
+def test_a_controller_without_a_circulation_row_never_circulates():
+    assert not is_circulating(False, math.nan)
+
+
+def _records(book: RobotBook, n: int, *, k_sts: float, reached_at: float | None = None) -> None:
+    for k in range(n):
+        book.add_record(
+            stamp=k * DT,
+            variant="x",
+            hold=False,
+            k_sts=k_sts,
+            speed=0.1,
+            nominal_speed=0.2,
+            status="solved",
+            period=DT,
+            reached_at=reached_at,
+        )
+
+
+def test_circulation_time_adds_up_the_circulating_steps():
+    book = RobotBook()
+    _records(book, 50, k_sts=0.1)
+    assert book.circulation_s == pytest.approx(1.0) and book.circulating
+
+
+def test_slowdown_counts_only_the_steps_before_the_goal():
+    book = RobotBook()
+    _records(book, 100, k_sts=math.nan, reached_at=1.0)
+    entry = outcome.robot_summary(
+        "tb0",
+        book,
+        t_reach=1.0,
+        final_distance=0.0,
+        min_clearance=0.3,
+        obstacle_contacts=0,
+        robot_contacts=0,
+        path_length=1.0,
+        moved_last=0.0,
+    )
+    assert entry["slowdown"] == pytest.approx(0.5)
+    assert book.sum_u == pytest.approx(0.1 * 50)
+    assert entry["failure"] is None and not entry["deadlock"]
+
+
+def test_steps_without_reported_speeds_are_left_out_of_the_slowdown():
+    book = RobotBook()
+    book.add_record(
+        stamp=0.0,
+        variant="mine",
+        hold=False,
+        k_sts=math.nan,
+        speed=math.nan,
+        nominal_speed=math.nan,
+        status="ok",
+        period=DT,
+        reached_at=None,
+    )
+    assert book.sum_u == 0.0 and book.sum_u_nom == 0.0
+
+
+def test_controller_faults_are_counted_from_the_record_status():
+    book = RobotBook()
+    for status in (*outcome.FAULT_STATUSES, "solved"):
+        book.add_record(
+            stamp=0.0,
+            variant="mine",
+            hold=False,
+            k_sts=0.0,
+            speed=0.0,
+            nominal_speed=0.0,
+            status=status,
+            period=DT,
+            reached_at=None,
+        )
+    assert book.controller_faults == 3
