@@ -1,6 +1,6 @@
 """Circulation: coefficient k_cir, status bound k_sts, direction u_cir, and the hold rule.
 
-ALGORITHM.md sections 4 and 5. Pure functions on plain floats (units: m, m/s, rad).
+docs/algorithm.md sections 6 and 7. Pure functions on plain floats (units: m, m/s, rad).
 """
 
 from __future__ import annotations

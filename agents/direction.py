@@ -1,6 +1,6 @@
 """The default variant's circulation policy: which way to circulate, and when to stop holding.
 
-The published filter (ALGORITHM.md section 5) always circulates with
+The published filter (docs/algorithm.md section 7) always circulates with
 ``theta_cir = +pi/2`` and ends a hold only on progress (``d < d0 - eps_d``). Run at scale
 that leaves robots orbiting forever (docs/filter.md has the measurements). This module
 is the ``ce-cbf`` replacement, as a pure step function on a small immutable state:

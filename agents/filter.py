@@ -3,7 +3,7 @@
 :class:`SafetyFilter` holds the only state (hold flag, d0, the previous input and the
 OSQP warm start); everything else is the pure functions of :mod:`agents.gp`,
 :mod:`agents.circulation`, :mod:`agents.nominal`, :mod:`agents.unicycle` and
-:mod:`agents.scan`. One step follows ALGORITHM.md sections 1-5:
+:mod:`agents.scan`. One step follows docs/algorithm.md sections 1-7:
 
 1. read the scan (see :mod:`agents.scan` for what NaN, inf, negative ranges mean);
 2. u_nom at the look-ahead point of the current pose;
@@ -243,7 +243,7 @@ class SafetyFilter:
         )
 
     def _published_hold_step(self, k_free: float, dist: float) -> float:
-        """ALGORITHM.md section 5 (hold on/off by the variant): the k_cir to use."""
+        """docs/algorithm.md section 7 (hold on/off by the variant): the k_cir to use."""
         spec, p = self.spec, self.params
         state = self.hold_state
         if spec.hold:

@@ -1,4 +1,4 @@
-"""LiDAR Gaussian-process safety function h(x) (ALGORITHM.md section 3).
+"""LiDAR Gaussian-process safety function h(x) (docs/algorithm.md section 4).
 
 Pure functions: greedy thinning of the detected points, the GP fit (``beta``),
 and h / grad h at query points. Lengths in m; h is dimensionless (it behaves

@@ -1,4 +1,4 @@
-"""The nominal controller (ALGORITHM.md section 2): go straight for the goal, speed-limited."""
+"""The nominal controller (docs/algorithm.md section 3): straight for the goal, speed-limited."""
 
 from __future__ import annotations
 

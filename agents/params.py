@@ -1,7 +1,7 @@
 """The filter's parameter set: one typed, validated, immutable record.
 
 Names are the ones scenario files use. Defaults are the multi-robot set of
-ALGORITHM.md section 6 (the testbed's main use); :meth:`FilterParams.preset`
+docs/algorithm.md section 9 (the testbed's main use); :meth:`FilterParams.preset`
 gives the two published sets by name.
 
 Units: lengths in m, speeds in m/s, angles in rad; ``a`` and the GP
@@ -131,7 +131,7 @@ class FilterParams:
 
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> FilterParams:
-        """One of the published parameter sets (ALGORITHM.md section 6).
+        """One of the published parameter sets (docs/algorithm.md section 9).
 
         ``"static"``: nonconvex trap (k_abs = u_m/sqrt 2, ell 0.14, offset 0.3,
         h_c0 0.8). ``"moving"``: four-robot swap (the defaults).

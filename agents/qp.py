@@ -1,4 +1,4 @@
-"""The IB-CE-CBFQP (ALGORITHM.md section 4): OSQP set up once per robot, plus an exact solver.
+"""The IB-CE-CBFQP (docs/algorithm.md section 5): OSQP set up once per robot, plus exact.
 
     minimise   |u - u_nom|^2
     subject to grad_h . u >= c - h                  (CBF row)

@@ -1,4 +1,4 @@
-"""The single-integrator (SI) <-> unicycle map at the look-ahead point (ALGORITHM.md section 1).
+"""The single-integrator (SI) <-> unicycle map at the look-ahead point (docs/algorithm.md 1).
 
 The filter works on the SI model ``x_dot = u`` of the look-ahead point
 ``x = p + l [cos theta, sin theta]``; a unicycle ``(v, omega)`` moves that point

@@ -1,4 +1,4 @@
-"""The built-in scenarios load and are the published ones (ALGORITHM.md section 6)."""
+"""The built-in scenarios load and are the published ones (docs/algorithm.md section 9)."""
 
 from __future__ import annotations
 

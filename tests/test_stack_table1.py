@@ -1,6 +1,6 @@
 """The paper's Table 1 through the real distributed stack (router, world, one process per agent).
 
-Outcomes the published simulation gives (ALGORITHM.md section 6): the circulation-embedded
+Outcomes the published simulation gives (docs/algorithm.md section 9): the circulation-embedded
 filter with hold reaches every goal; the plain CBF-QP stays stuck in front of the trap and
 in the four-robot swap; circulation without hold loops in the trap and never reaches.
 """

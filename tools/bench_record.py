@@ -42,7 +42,7 @@ from tools.zenoh_conf import make_config
 
 TARGET_RATE = 20_000
 
-#: the nonconvex trap of ALGORITHM.md section 6 (closed polygon, m)
+#: the nonconvex trap of docs/algorithm.md section 9 (closed polygon, m)
 TRAP = [
     (-1.0, 0.6), (-1.0, 1.0), (0.1, 1.0), (0.1, -1.0), (-1.0, -1.0), (-1.0, -0.6),
     (-0.8, -0.6), (-0.8, -0.8), (-0.1, -0.8), (-0.1, 0.8), (-0.8, 0.8), (-0.8, 0.6),

@@ -23,7 +23,7 @@ Families (see docs/suite.md for the geometry and the reasons behind the numbers)
 
 Units: metres, seconds, radians. Parameter sets: the paper's ``moving`` set for
 every scene with several robots, the ``static`` set for one robot among static
-obstacles (ALGORITHM.md section 6; :meth:`agents.params.FilterParams.preset`).
+obstacles (docs/algorithm.md section 9; :meth:`agents.params.FilterParams.preset`).
 """
 
 from __future__ import annotations

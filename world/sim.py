@@ -32,7 +32,7 @@ from world.scenario import ROBOT_RADIUS, Scenario
 
 #: A look-ahead point this close to its goal (m) counts as having reached it.
 GOAL_TOLERANCE = 0.05
-#: Distance (m) of the look-ahead point ahead of the robot centre (ALGORITHM.md 1).
+#: Distance (m) of the look-ahead point ahead of the robot centre (docs/algorithm.md section 1).
 LOOKAHEAD = 0.06
 
 _ROBOT, _OBSTACLE = 1, 2
