@@ -2,7 +2,7 @@
 
 The published filter (docs/algorithm.md section 7) always circulates with
 ``theta_cir = +pi/2`` and ends a hold only on progress (``d < d0 - eps_d``). Run at scale
-that leaves robots orbiting forever (docs/filter.md has the measurements). This module
+that leaves robots orbiting forever (docs/filter-history.md: measurements). This module
 is the ``ce-cbf`` replacement, as a pure step function on a small immutable state:
 
 * **Direction while not holding.** ``s = +1`` (``theta_cir = +pi/2``) or ``-1``

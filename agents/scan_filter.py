@@ -4,7 +4,7 @@ A real LiDAR (the Robotarium model of :mod:`world.lidar`: 3 % range noise, 3.5 %
 dropout, 1.4 % outliers at a uniformly random range) returns a few *phantom* points
 per scan. Each one becomes a GP training point labelled "obstacle"; a phantom a few
 centimetres from the robot drives h below zero, the QP becomes infeasible and the
-robot drives blind on its previous input. Two rules remove them (docs/filter.md has
+robot drives blind on its previous input. Two rules remove them (docs/filter-history.md has
 the measurements):
 
 1. **Nothing is inside the robot.** The scanner sits at the robot centre, so a return

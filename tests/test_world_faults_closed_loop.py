@@ -58,7 +58,7 @@ def test_robotarium_noise_and_dropout_keep_the_run_safe_and_successful(name, see
 @pytest.mark.parametrize("name", ["swap4", "nonconvex"])
 def test_the_full_robotarium_model_keeps_the_default_filter_safe_and_successful(name, seed):
     # Every goal within the run and no contact (issue 6). Not the scene's 45 s reach
-    # expectation: ce-cbf's stall escape costs ~14 s in the paper's trap (docs/filter.md),
+    # expectation: ce-cbf's stall escape costs ~14 s in the paper's trap (filter-history.md),
     # and with outliers the trap takes 43-46 s.
     s = load_scenario(name).with_overrides(lidar={"model": "robotarium", "seed": seed})
     summary = closed_loop(s)
