@@ -54,7 +54,7 @@ from schemas.messages import (
     Vector3,
 )
 from schemas.peek import peek_pose, peek_scan
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from schemas.session import add_zenoh_arguments, config_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
 SCAN_SLACK_NS = 1_000_000_000

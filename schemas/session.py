@@ -1,7 +1,9 @@
-"""Zenoh configuration shared by every zencbf process.
+"""Zenoh session configuration shared by every zencbf process.
 
-Every process connects to one router through explicit endpoints; multicast
-scouting is off unless a user-supplied config (``--zenoh-config``) turns it on.
+It sits in ``schemas/`` (the bottom layer) because the world, the agents and the tools
+all open sessions with it. Every process connects to one router through explicit
+endpoints; multicast scouting is off unless a user-supplied config (``--zenoh-config``)
+turns it on.
 A standard ``zenohd`` may replace ``zencbf router``.
 """
 
@@ -12,8 +14,18 @@ import json
 
 import zenoh
 
+from schemas.keys import DEFAULT_PREFIX
+
+#: The router endpoint every process connects to unless told otherwise.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
-DEFAULT_PREFIX = "zencbf"
+
+__all__ = [
+    "DEFAULT_ENDPOINT",
+    "DEFAULT_PREFIX",
+    "add_zenoh_arguments",
+    "config_from_args",
+    "make_config",
+]
 
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser, *, listen: bool = False) -> None:

@@ -17,9 +17,9 @@ import zenoh
 from schemas.codec import decode
 from schemas.helpers import pose_xy_yaw
 from schemas.messages import Clock, PoseStamped
+from schemas.session import make_config
 from tests.stack import agent_pid, spawn, start_realtime_swap4, stop
 from tools.run import free_port
-from tools.zenoh_conf import make_config
 
 pytestmark = pytest.mark.stack
 
@@ -171,6 +171,6 @@ def test_the_default_filter_finishes_under_the_robotarium_lidar_model(tmp_path, 
 
     code, s = run_summary(tmp_path, scenario, "--lidar-model", "robotarium", "--lidar-seed", "1")
     # Issue 6 asks that both still finish, with no contact. (The default ce-cbf's stall
-    # escape makes nonconvex take 43-46 s, past the scene's 45 s [expect]: docs/filter.md.)
+    # escape makes nonconvex take 43-46 s, past the 45 s [expect]: docs/filter-history.md.)
     assert code in (0, 1)
     assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0

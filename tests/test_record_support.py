@@ -9,8 +9,8 @@ from contextlib import contextmanager
 
 import zenoh
 
+from schemas.session import make_config
 from tools.bench_record import free_port, publish_sequenced
-from tools.zenoh_conf import make_config
 
 
 @contextmanager

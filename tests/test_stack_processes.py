@@ -14,6 +14,7 @@ from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from schemas.helpers import point_msg
 from schemas.messages import Clock
+from schemas.session import make_config
 from tests.stack import (
     agent_pid,
     processes_mentioning,
@@ -24,7 +25,6 @@ from tests.stack import (
     zencbf,
 )
 from tools.run import free_port
-from tools.zenoh_conf import make_config
 
 pytestmark = pytest.mark.stack
 

@@ -15,8 +15,8 @@ from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from schemas.helpers import header, pose_msg
 from schemas.messages import PointStamped, WorldEvent
+from schemas.session import make_config
 from tools.viewer.live_source import LiveSource
-from tools.zenoh_conf import make_config
 
 PREFIX = "viewtest"
 

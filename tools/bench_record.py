@@ -37,8 +37,8 @@ from schemas.keys import (
     world_key,
 )
 from schemas.messages import FilterRecord, StaticMap
+from schemas.session import make_config
 from tools.recorder import LogWriter, Recorder, seq_attachment
-from tools.zenoh_conf import make_config
 
 TARGET_RATE = 20_000
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import zenoh
 
+from schemas.session import add_zenoh_arguments, config_from_args
 from tools.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -23,9 +23,9 @@ from typing import Any
 
 import zenoh
 
+from schemas.session import DEFAULT_ENDPOINT, config_from_args
 from tools.mcap_read import LogReader, McapLogError
 from tools.recorder import recorded_prefix, seq_attachment
-from tools.zenoh_conf import DEFAULT_ENDPOINT, config_from_args
 
 
 @dataclass

@@ -12,7 +12,7 @@ import threading
 
 import zenoh
 
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from schemas.session import add_zenoh_arguments, config_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -22,7 +22,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from schemas.session import add_zenoh_arguments, config_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

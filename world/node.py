@@ -46,7 +46,7 @@ from schemas.fastenc import PoseEncoder, ScanEncoder
 from schemas.helpers import clock_msg, header, point_msg, point_xy
 from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
 from schemas.peek import peek_filter, peek_twist
-from tools.zenoh_conf import add_zenoh_arguments, config_from_args
+from schemas.session import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
 
