@@ -12,8 +12,9 @@ from test_record_support import client, publish, running_router, settle
 
 from tools.bench_record import synthetic_run
 from tools.cli import main as cli
-from tools.plot import FIGURES, load_run, plot_run
+from tools.plot import FIGURES, plot_run
 from tools.recorder import Recorder
+from tools.runlog import load_run
 
 STEPS = 40
 

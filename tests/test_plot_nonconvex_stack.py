@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tools.plot import FIGURES, load_run, plot_run
+from tools.plot import FIGURES, plot_run
+from tools.runlog import load_run
 
 pytestmark = pytest.mark.stack
 

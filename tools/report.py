@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from tools.mcap_read import McapLogError
-from tools.plot import RunLog, load_run
+from tools.runlog import RunLog, load_run
 from world.lidar import segment_distances
 from world.scenario import ScenarioError, parse_scenario
 

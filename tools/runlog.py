@@ -1,0 +1,222 @@
+"""A recorded run as per-robot time series: :class:`RunLog` and :func:`load_run`.
+
+Reads an MCAP log of ``zencbf run`` or ``zencbf record`` (through
+:mod:`tools.mcap_read`, so a file without summary reads too) and decodes the poses,
+scans, filter records, goals, map and events into time-sorted arrays. The report
+(:mod:`tools.report`) and the figures (:mod:`tools.plot`) both read runs through it.
+
+Time is simulation time (the messages' header stamps) in seconds; messages that do not
+decode are counted (``RunLog.undecodable``), not fatal.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from schemas import codec
+from schemas.helpers import yaw_of
+from schemas.keys import parse_key
+from tools.mcap_read import LogReader
+from tools.recorder import METADATA_NAME, recorded_prefix
+
+POSE = "geometry_msgs/msg/PoseStamped"
+SCAN = "sensor_msgs/msg/LaserScan"
+FILTER = "zencbf_msgs/msg/FilterRecord"
+GOAL = "geometry_msgs/msg/PointStamped"
+MAP = "zencbf_msgs/msg/StaticMap"
+EVENT = "zencbf_msgs/msg/WorldEvent"
+
+
+@dataclass
+class RobotSeries:
+    """Time series of one robot, each a 1-D float array; times in s (simulation time).
+
+    ``pose``: columns t, x, y, theta (m, rad), shape (n, 4). ``scan``: t and the closest
+    return (m), shape (n, 2). ``filter``: t, k_cir, hold (0/1), |u|, |u_nom| (m/s), k_sts
+    (m/s), shape (n, 6). ``goal``: (x, y) in m or None (the last one); ``goals``: every
+    goal message, columns t, x, y, shape (g, 3). ``variant``: the filter's variant.
+    """
+
+    name: str
+    pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    scan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    goal: tuple[float, float] | None = None
+    goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    variant: str = ""
+
+
+@dataclass
+class RunLog:
+    """What the figures (and the report) need from one log."""
+
+    path: str
+    prefix: str
+    robots: dict[str, RobotSeries]
+    static_map: Any | None = None
+    events: list[Any] = field(default_factory=list)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    speed_limit: float | None = None
+    robot_radius: float | None = None
+    undecodable: int = 0
+    problems: list[str] = field(default_factory=list)
+
+
+def _stamp_s(header: Any) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def find_number(tree: Any, names: Iterable[str]) -> float | None:
+    """The first number stored under one of ``names`` anywhere in a nested dict/list."""
+    wanted = set(names)
+    stack = [tree]
+    while stack:
+        node = stack.pop(0)
+        if isinstance(node, dict):
+            for k, v in node.items():
+                if k in wanted and isinstance(v, int | float) and not isinstance(v, bool):
+                    return float(v)
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
+    return None
+
+
+def _speed_limit(metadata: dict[str, dict[str, str]], static_map: Any | None) -> float | None:
+    meta = metadata.get(METADATA_NAME, {})
+    names = ("speed_limit", "u_m")
+    for key in ("run", "params", "filter"):
+        if key in meta:
+            try:
+                value = find_number(json.loads(meta[key]), names)
+            except ValueError:
+                value = None
+            if value is not None:
+                return value
+    for text in (meta.get("scenario_toml"), getattr(static_map, "scenario_toml", None)):
+        if text:
+            try:
+                value = find_number(tomllib.loads(text), names)
+            except tomllib.TOMLDecodeError:
+                value = None
+            if value is not None:
+                return value
+    return None
+
+
+def load_run(path: str | os.PathLike[str]) -> RunLog:
+    """Decode the poses, scans, filter records, goals, map and events of a log.
+
+    Raises :class:`tools.mcap_read.McapLogError` if the file is unreadable, and
+    ValueError if it holds no zencbf messages at all (a foreign MCAP).
+    """
+
+    reader = LogReader(path)
+    rows: dict[str, dict[str, list[list[float]]]] = {}
+    goals: dict[str, tuple[float, float]] = {}
+    goal_log: dict[str, list[list[float]]] = {}
+    variants: dict[str, str] = {}
+    static_map = None
+    events: list[Any] = []
+    undecodable = 0
+    prefix: str | None = None
+    topics_seen: set[str] = set()
+    for topic, schema_name, _log_time, _pub, data in reader.messages():
+        topics_seen.add(topic)
+        if prefix is None:
+            prefix = recorded_prefix(reader.metadata, topic)
+        if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT):
+            continue
+        try:
+            owner, _topic = parse_key(prefix, topic)
+        except ValueError:
+            continue
+        try:
+            msg = codec.decode(schema_name, data)
+        except Exception:
+            undecodable += 1
+            continue
+        if schema_name == MAP:
+            static_map = msg
+            continue
+        if schema_name == EVENT:
+            events.append(msg)
+            continue
+        series = rows.setdefault(owner, {"pose": [], "scan": [], "filter": []})
+        t = _stamp_s(msg.header)
+        if schema_name == POSE:
+            p = msg.pose
+            series["pose"].append([t, p.position.x, p.position.y, yaw_of(p.orientation)])
+        elif schema_name == SCAN:
+            ranges = np.asarray(msg.ranges, dtype=np.float64)
+            ranges = ranges[np.isfinite(ranges)]
+            closest = float(ranges.min()) if ranges.size else float(msg.range_max)
+            series["scan"].append([t, closest])
+        elif schema_name == FILTER:
+            series["filter"].append(
+                [
+                    t,
+                    msg.k_cir,
+                    float(msg.hold),
+                    float(np.hypot(*msg.u[:2])),
+                    float(np.hypot(*msg.u_nom[:2])),
+                    msg.k_sts,
+                ]
+            )
+            variants[owner] = msg.variant
+        elif schema_name == GOAL:
+            goals[owner] = (msg.point.x, msg.point.y)
+            goal_log.setdefault(owner, []).append([t, msg.point.x, msg.point.y])
+    if prefix is None or not (rows or static_map):
+        shown = ", ".join(sorted(topics_seen)[:5]) or "none"
+        raise ValueError(
+            f"{os.fspath(path)} holds no zencbf messages (topics: {shown}); "
+            "is it a log recorded by `zencbf record` or `zencbf run`?"
+        )
+    if static_map is not None:
+        flat = np.asarray(static_map.robot_goals, dtype=np.float64)
+        for i, name in enumerate(static_map.robot_names):
+            if 2 * i + 1 < flat.size:
+                goals.setdefault(name, (float(flat[2 * i]), float(flat[2 * i + 1])))
+    robots: dict[str, RobotSeries] = {}
+    names = sorted(set(rows) | set(getattr(static_map, "robot_names", []) or []))
+    for name in names:
+        if name == "world":
+            continue
+        r = rows.get(name, {"pose": [], "scan": [], "filter": []})
+        robots[name] = RobotSeries(
+            name=name,
+            pose=_sorted(r["pose"], 4),
+            scan=_sorted(r["scan"], 2),
+            filter=_sorted(r["filter"], 6),
+            goal=goals.get(name),
+            goals=_sorted(goal_log.get(name, []), 3),
+            variant=variants.get(name, ""),
+        )
+    radius = getattr(static_map, "robot_radius", 0.0) or None
+    return RunLog(
+        path=os.fspath(path),
+        prefix=prefix,
+        robots=robots,
+        static_map=static_map,
+        events=events,
+        metadata=dict(reader.metadata),
+        speed_limit=_speed_limit(reader.metadata, static_map),
+        robot_radius=radius,
+        undecodable=undecodable,
+        problems=list(reader.problems),
+    )
+
+
+def _sorted(rows: list[list[float]], width: int) -> np.ndarray:
+    if not rows:
+        return np.zeros((0, width))
+    a = np.asarray(rows, dtype=np.float64)
+    return a[np.argsort(a[:, 0], kind="stable")]
