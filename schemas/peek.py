@@ -24,7 +24,6 @@ _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
 _FILTER_SCALARS = struct.Struct("<5d")  # h, grad_h[2], k_cir, k_sts
 _TWO_VECTORS = struct.Struct("<4d")  # u_nom[2], u[2]
-_XY = struct.Struct("<2d")
 
 
 def _aligned(pos: int, size: int) -> int:
@@ -32,13 +31,26 @@ def _aligned(pos: int, size: int) -> int:
     return pos + (-(pos - 4)) % size
 
 
-def _string_end(data: bytes, pos: int) -> tuple[int, int]:
-    """(start of the characters, end past the string) of the CDR string at ``pos``."""
+def _string(data: bytes, pos: int) -> tuple[str, int]:
+    """``(text, position past it)`` of the CDR string whose length is at ``pos`` (aligned
+    to 4 here), checked as the full decoder checks a string: the length fits, a
+    non-empty string ends in NUL and is UTF-8, and a length of 0 is the empty string.
+
+    The one string reader of this module (every header's ``frame_id`` included).
+
+    Raises:
+        struct.error, IndexError, UnicodeDecodeError: where the full decoder refuses.
+    """
     pos = _aligned(pos, 4)
-    n = _U32.unpack_from(data, pos)[0]
-    if n == 0 or pos + 4 + n > len(data):
-        raise struct.error(f"string length {n} at byte {pos} does not fit")
-    return pos + 4, pos + 4 + n
+    (n,) = _U32.unpack_from(data, pos)
+    start = pos + 4
+    if n > len(data) - start:
+        raise struct.error(f"string of {n} bytes at byte {pos} does not fit")
+    if n == 0:
+        return "", start
+    if data[start + n - 1] != 0:
+        raise struct.error(f"string at byte {pos} is not NUL-terminated")
+    return bytes(data[start : start + n - 1]).decode("utf-8"), start + n
 
 
 @dataclass(frozen=True)
@@ -79,10 +91,9 @@ def peek_filter(data: bytes) -> FilterPeek:
         raise DecodeError(FILTER, "", 0, "not a little-endian CDR payload")
     try:
         sec, nsec = _STAMP.unpack_from(data, 4)
-        _, pos = _string_end(data, 12)  # header.frame_id
+        _, pos = _string(data, 12)  # header.frame_id
         pos = _aligned(pos, 4) + 4  # seq
-        v0, pos = _string_end(data, pos)  # variant
-        variant = bytes(data[v0 : pos - 1]).decode("utf-8")
+        variant, pos = _string(data, pos)
         pos = _aligned(pos, 8)
         k_sts = _FILTER_SCALARS.unpack_from(data, pos)[4]
         pos += _FILTER_SCALARS.size
@@ -93,22 +104,6 @@ def peek_filter(data: bytes) -> FilterPeek:
     return FilterPeek(sec, nsec, variant, k_sts, bool(hold), (n0, n1), (u0, u1))
 
 
-def peek_pose_xy(data: bytes) -> tuple[float, float, float]:
-    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped``.
-
-    Raises:
-        DecodeError: not little-endian CDR, or too short.
-    """
-    if data[:2] != _CDR_LE:
-        raise DecodeError(POSE, "", 0, "not a little-endian CDR payload")
-    try:
-        sec, nsec = _STAMP.unpack_from(data, 4)
-        x, y = _XY.unpack_from(data, _aligned(_string_end(data, 12)[1], 8))
-    except struct.error as exc:
-        raise DecodeError(POSE, "", len(data), str(exc)) from None
-    return sec + nsec * 1e-9, x, y
-
-
 _POSE_FIELDS = struct.Struct("<7d")  # position x, y, z; orientation x, y, z, w
 _SCAN_FIELDS = struct.Struct("<7fI")  # angle_min ... range_max, then the ranges count
 _TWIST_FIELDS = struct.Struct("<6d")  # linear x, y, z; angular x, y, z
@@ -116,15 +111,8 @@ SCAN, TWIST = "sensor_msgs/msg/LaserScan", "geometry_msgs/msg/TwistStamped"
 
 
 def _header_end(data: bytes) -> int:
-    """Position past a header's frame_id, checked as the full decoder checks it."""
-    (n,) = _U32.unpack_from(data, 12)
-    if n > len(data) - 16:
-        raise struct.error(f"header.frame_id of {n} bytes does not fit")
-    if n:
-        if data[15 + n] != 0:
-            raise struct.error("header.frame_id is not NUL-terminated")
-        bytes(data[16 : 15 + n]).decode("utf-8")
-    return 16 + n
+    """Position past a header's ``frame_id`` (which starts at byte 12)."""
+    return _string(data, 12)[1]
 
 
 def _peek_fixed(data: bytes, kind: str, fields: struct.Struct) -> tuple[int, int, tuple]:
@@ -150,6 +138,16 @@ def peek_pose(data: bytes) -> tuple[int, int, float, float, float]:
     """
     sec, nsec, (x, y, _, qx, qy, qz, qw) = _peek_fixed(data, POSE, _POSE_FIELDS)
     return sec, nsec, x, y, yaw_from_quaternion(qx, qy, qz, qw)
+
+
+def peek_pose_xy(data: bytes) -> tuple[float, float, float]:
+    """``(stamp s, x m, y m)`` of a CDR ``PoseStamped``; read as :func:`peek_pose` reads it.
+
+    Raises:
+        DecodeError: where the full decoder would.
+    """
+    sec, nsec, (x, y, *_) = _peek_fixed(data, POSE, _POSE_FIELDS)
+    return sec + nsec * 1e-9, x, y
 
 
 def peek_scan(data: bytes) -> tuple[int, int, float, np.ndarray]:

@@ -104,11 +104,12 @@ def test_twist_peek_equals_the_full_decode(msg):
     assert _same(v, full.twist.linear.x) and _same(omega, full.twist.angular.z)
 
 
-def _valid(cls):
+def _message(cls, frame: str):
+    """A valid message of ``cls`` with header.frame_id ``frame``."""
     if cls is LaserScan:
-        msg = scan_msg(
+        return scan_msg(
             1.0,
-            "tb0",
+            frame,
             [0.5] * 10,
             angle_min=0.0,
             angle_increment=0.1,
@@ -116,12 +117,23 @@ def _valid(cls):
             range_max=1.0,
             intensities=[1.0] * 3,
         )
-        return encode(msg)
-    return encode(cls())
+    msg = cls()
+    msg.header.frame_id = frame
+    return msg
+
+
+def _valid(cls):
+    return encode(_message(cls, "tb0" if cls is LaserScan else ""))
 
 
 @pytest.mark.parametrize(
-    ("cls", "peek"), [(PoseStamped, peek_pose), (LaserScan, peek_scan), (TwistStamped, peek_twist)]
+    ("cls", "peek"),
+    [
+        (PoseStamped, peek_pose),
+        (PoseStamped, peek_pose_xy),
+        (LaserScan, peek_scan),
+        (TwistStamped, peek_twist),
+    ],
 )
 def test_peeks_refuse_exactly_what_the_full_decoder_refuses(cls, peek):
     """Byte flips and truncations: a node reading in place drops what it dropped before."""
@@ -143,3 +155,51 @@ def test_peeks_refuse_exactly_what_the_full_decoder_refuses(cls, peek):
         except DecodeError:
             peeked = False
         assert peeked == decoded, data.hex()
+
+
+def _with_zero_length_frame_id(msg) -> bytes:
+    """``msg`` (frame_id "abcdefg") encoded with its frame_id replaced by a length-0
+    string, as some CDR writers encode "": the 8 bytes of "abcdefg" + NUL go, so every
+    later field keeps its 8-byte alignment."""
+    data = encode(msg)
+    assert data[12:16] == (8).to_bytes(4, "little")
+    return data[:12] + bytes(4) + data[24:]
+
+
+@pytest.mark.parametrize("cls", [PoseStamped, LaserScan, TwistStamped, FilterRecord])
+def test_every_peek_reads_a_zero_length_frame_id_as_the_full_decoder_does(cls):
+    msg = _message(cls, "abcdefg")
+    msg.header.stamp.sec = 3
+    if cls is FilterRecord:
+        msg.variant, msg.k_sts, msg.hold = "ce-cbf", 0.125, True
+        msg.u, msg.u_nom = np.array([0.1, -0.2]), np.array([0.3, 0.4])
+    data = _with_zero_length_frame_id(msg)
+    full = decode(cls, data)
+    assert full.header.frame_id == ""
+    stamp = (full.header.stamp.sec, full.header.stamp.nanosec)
+    if cls is PoseStamped:
+        assert peek_pose(data)[:2] == stamp
+        assert peek_pose_xy(data)[0] == full.header.stamp.sec
+    elif cls is LaserScan:
+        sec, nsec, _, ranges = peek_scan(data)
+        assert (sec, nsec) == stamp and np.array_equal(ranges, full.ranges)
+    elif cls is TwistStamped:
+        assert peek_twist(data)[:2] == stamp
+    else:
+        f = peek_filter(data)
+        assert (f.sec, f.nanosec, f.variant, f.k_sts, f.hold) == (*stamp, "ce-cbf", 0.125, True)
+        assert f.u == tuple(full.u[:2]) and f.u_nom == tuple(full.u_nom[:2])
+
+
+def test_a_frame_id_without_its_nul_is_refused_by_every_peek():
+    for data, peek in (
+        (encode(PoseStamped()), peek_pose_xy),
+        (encode(FilterRecord()), peek_filter),
+        (encode(PoseStamped()), peek_pose),
+    ):
+        # frame_id "" is written as length 1 and a NUL at byte 16; make that byte "x"
+        broken = data[:16] + b"x" + data[17:]
+        with pytest.raises(DecodeError):
+            decode(PoseStamped if peek is not peek_filter else FilterRecord, broken)
+        with pytest.raises(DecodeError):
+            peek(broken)
