@@ -4,7 +4,8 @@ Each encoder is made once per frame (the ``frame_id`` string goes into a precomp
 ``struct.Struct`` with its padding) and then packs one message per call. The bytes are
 exactly what :func:`schemas.codec.encode` writes for the message the matching helper
 of :mod:`schemas.helpers` builds (a test checks every one against it); only the hot
-paths (the world's poses and scans, an agent's commands) use them.
+paths (the world's poses and scans, an agent's filter records) use them (an agent's
+commands go through the generic encoder).
 """
 
 from __future__ import annotations
@@ -55,31 +56,6 @@ class PoseEncoder:
             0.0,
             math.sin(half),
             math.cos(half),
-        )
-
-
-class TwistEncoder:
-    """``TwistStamped`` bytes in ``frame``: the same as ``encode`` of a unicycle command
-    (``twist_msg``) whose header is ``Header(stamp, frame)``."""
-
-    def __init__(self, frame: str) -> None:
-        fmt, self._frame = _header_format(frame, 8)
-        self._s = struct.Struct(fmt + "6d")
-
-    def encode(self, stamp: Time, v: float, omega: float) -> bytes:
-        """Forward speed ``v`` m/s, turn rate ``omega`` rad/s, at ``stamp``."""
-        return self._s.pack(
-            CDR_LE_HEADER,
-            stamp.sec,
-            stamp.nanosec,
-            len(self._frame),
-            self._frame,
-            float(v),
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            float(omega),
         )
 
 

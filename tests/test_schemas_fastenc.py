@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from schemas.codec import encode
-from schemas.fastenc import FilterRecordEncoder, PoseEncoder, ScanEncoder, TwistEncoder
-from schemas.helpers import pose_msg, scan_msg, twist_msg
+from schemas.fastenc import FilterRecordEncoder, PoseEncoder, ScanEncoder
+from schemas.helpers import pose_msg, scan_msg
 from schemas.messages import FilterRecord, Header, Time
 from schemas.strategies import TEXT, message_strategy
 
@@ -22,14 +22,6 @@ ANY = st.floats(allow_nan=True, allow_infinity=True)
 def test_pose_bytes_equal_the_encoded_pose_msg(frame, t, x, y, theta):
     got = PoseEncoder(frame).encode(Time.from_sec(t), x, y, theta)
     assert got == encode(pose_msg(t, frame, x, y, theta))
-
-
-@settings(max_examples=300, deadline=None)
-@given(TEXT, STAMPS, ANY, ANY)
-def test_twist_bytes_equal_the_encoded_command(frame, t, v, omega):
-    msg = twist_msg(0.0, frame, v, omega)
-    msg.header = Header(Time.from_sec(t), frame)
-    assert TwistEncoder(frame).encode(Time.from_sec(t), v, omega) == encode(msg)
 
 
 @settings(max_examples=200, deadline=None)
