@@ -19,14 +19,6 @@ from schemas.keys import DEFAULT_PREFIX
 #: The router endpoint every process connects to unless told otherwise.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
-__all__ = [
-    "DEFAULT_ENDPOINT",
-    "DEFAULT_PREFIX",
-    "add_zenoh_arguments",
-    "config_from_args",
-    "make_config",
-]
-
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser, *, listen: bool = False) -> None:
     """Add ``--connect``, ``--zenoh-config`` and ``--prefix`` (and ``--listen`` for routers)."""

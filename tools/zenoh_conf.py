@@ -8,18 +8,10 @@ imports :mod:`schemas.session`. Delete this module once nothing imports it
 
 from __future__ import annotations
 
-from schemas.session import (
+from schemas.session import (  # noqa: F401 - re-exported
     DEFAULT_ENDPOINT,
     DEFAULT_PREFIX,
     add_zenoh_arguments,
     config_from_args,
     make_config,
 )
-
-__all__ = [
-    "DEFAULT_ENDPOINT",
-    "DEFAULT_PREFIX",
-    "add_zenoh_arguments",
-    "config_from_args",
-    "make_config",
-]
