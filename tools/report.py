@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from tools.mcap_read import McapLogError
-from tools.plot import RunLog, load_run
 from tools.recorder import METADATA_NAME
+from tools.runlog import RunLog, load_run
 from world import outcome
 from world.lidar import segment_distances
 from world.scenario import Expect, ScenarioError, parse_scenario

@@ -185,7 +185,7 @@ class Launcher:
 
     def monitor_config(self) -> Any:
         """The Zenoh config of the launcher's own progress display."""
-        from tools.zenoh_conf import make_config
+        from schemas.session import make_config
 
         if self.secure is not None:
             return make_config(config_file=str(self.secure.client_config_path("monitor")))
