@@ -11,9 +11,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: Files that still name ALGORITHM.md, to be changed (issue 15); never add one.
 KNOWN_ALGORITHM_MD: frozenset[str] = frozenset(
-    {
-        "world/scenario.py",  # a comment on MOVING_FILTER; that file is being split
-    }
+    set()
 )
 
 _LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")

@@ -905,7 +905,7 @@ def _to_toml(scenario: Scenario, lidar: Mapping[str, Any]) -> str:
 # Generated scenarios
 # ---------------------------------------------------------------------------
 
-#: The moving-robot parameter set of ALGORITHM.md section 6 (four-robot swap).
+#: The moving-robot parameter set (docs/algorithm.md section 9; the four-robot swap).
 MOVING_FILTER: dict[str, Any] = {
     "variant": "ce-cbf",
     "speed_limit": 0.28284271247461906,
