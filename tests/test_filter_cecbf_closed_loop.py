@@ -1,4 +1,4 @@
-"""ce-cbf in closed loop, in process (world.sim.Sim + one SafetyFilter per robot).
+"""ce-cbf in closed loop, in process (tools/local.py: the stack's loop without Zenoh).
 
 The runs are suite scenes where the published filter (``ce-cbf-paper``) fails and the
 default solves them (docs/filter.md): every robot at its goal, no contact, the
@@ -9,37 +9,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
 import pytest
 
-from agents.filter import SafetyFilter
-from agents.params import FilterParams
 from agents.standstill import robot_seed
+from tools.controllers import with_controllers
+from tools.local import run_local
 from tools.suite_families import generate
-from world.sim import Sim
 
 
 def run(
     family: str, seed: int, variant: str, *, seed_of: Callable[[str], int] = robot_seed
 ) -> dict[str, object]:
-    """Scenario ``seed`` of ``family``, each robot's filter seeded ``seed_of(name)``."""
-    scenario = generate(family, seed)
-    sim = Sim(scenario)
-    filters = [
-        SafetyFilter(
-            FilterParams.from_mapping({**scenario.robot_params(name), "variant": variant}),
-            rays=scenario.lidar.rays,
-            max_range=scenario.lidar.range,
-            seed=seed_of(name),  # the agent process: robot_seed(name)
-        )
-        for name in scenario.robot_names()
-    ]
-    for _ in range(scenario.ticks):
-        poses, scans, goals = sim.poses(), sim.scans(), sim.goals()
-        sim.step(np.array([f.step(scans[i], poses[i], goals[i])[0] for i, f in enumerate(filters)]))
-        if sim.all_reached():
-            break
-    return sim.summary()
+    """Scenario ``seed`` of ``family`` in process, each robot's controller seeded
+    ``seed_of(name)`` (the agent process: ``robot_seed(name)``); the world's summary."""
+    scenario, _ = with_controllers(generate(family, seed), variant=variant)
+    summary = run_local(scenario, seeds={n: seed_of(n) for n in scenario.robot_names()})
+    summary["min_clearance"] = min(r["min_clearance"] for r in summary["robots"])
+    return summary
 
 
 CASES = [

@@ -1,4 +1,4 @@
-"""The filter in closed loop with a faulty LiDAR, in process: Sim plus one SafetyFilter per robot.
+"""The filter in closed loop with a faulty LiDAR, in process (tools/local.py).
 
 The Robotarium model's range noise and dropout leave swap4 and nonconvex safe and
 successful. Its outliers (1.4 % of rays at a uniformly random range: about five phantom
@@ -10,33 +10,16 @@ keeps both scenes safe and successful with the full model.
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from agents.filter import SafetyFilter
-from agents.params import FilterParams
+from tools.local import run_local
 from world.scenario import Scenario, load_scenario
-from world.sim import Sim
 
 
 def closed_loop(scenario: Scenario) -> dict[str, object]:
-    """Run ``scenario`` until every robot has reached its goal or time is up; the summary."""
-    sim = Sim(scenario)
-    filters = [
-        SafetyFilter(
-            FilterParams.from_mapping(scenario.robot_params(name)),
-            rays=scenario.lidar.rays,
-            max_range=scenario.lidar.range,
-        )
-        for name in scenario.robot_names()
-    ]
-    for _ in range(scenario.ticks):
-        poses, scans, goals = sim.poses(), sim.scans(), sim.goals()
-        commands = [f.step(scans[i], poses[i], goals[i])[0] for i, f in enumerate(filters)]
-        sim.step(np.array(commands))
-        if sim.all_reached():
-            break
-    return sim.summary()
+    """Run ``scenario`` in process (:func:`tools.local.run_local`, each robot seeded by its
+    name as in its agent process) until every goal is reached or time is up."""
+    return run_local(scenario)
 
 
 def assert_meets_expectations(scenario: Scenario, summary: dict[str, object]) -> None:
