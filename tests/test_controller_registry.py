@@ -136,3 +136,10 @@ def test_set_values_are_read_as_json_else_kept_as_text():
     assert registry.parse_set("flag=true") == ("flag", True)
     with pytest.raises(ValueError, match="NAME=VALUE"):
         registry.parse_set("k_abs")
+
+
+def test_the_builtin_controllers_are_the_filters_variants():
+    from agents.params import VARIANTS
+
+    assert set(registry.builtin_names()) == set(VARIANTS)
+    assert registry.builtin_names()[0] == registry.DEFAULT

@@ -38,13 +38,13 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from agents.registry import add_set_argument
+from agents.registry import add_set_argument, builtin_names
 from tools.suite_families import FAMILIES, FamilyError, family
 from world.outcome import STILL_FOR, STILL_SPEED
 from world.scenario import ScenarioError
 
 #: Variants run by default, the default first.
-DEFAULT_VARIANTS: tuple[str, ...] = ("ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp")
+DEFAULT_VARIANTS: tuple[str, ...] = builtin_names()
 #: The CI slice: family -> seeds (0 .. n-1).
 QUICK_PLAN = "swap-8:3,trap-random:1,nonconvex-paper:1"
 
