@@ -5,6 +5,8 @@
 the filter variant (docs/algorithm.md; README, "Filter parameters"). Their keyword
 parameters are the fields of :class:`agents.params.FilterParams` except ``variant``,
 validated there (an out-of-range value names the parameter and its allowed range).
+``robot_radius`` and ``lookahead`` must be the robots' own (:mod:`schemas.robot`): the
+world simulates those bodies and judges arrival at that look-ahead point.
 
 >>> from agents.controller import Observation
 >>> c = CeCbf(k_abs=0.1)
@@ -25,6 +27,7 @@ import numpy as np
 from agents.controller import Command, Observation
 from agents.filter import VARIANT_SPECS, SafetyFilter, StepRecord
 from agents.params import FilterParams
+from schemas.robot import LOOKAHEAD, ROBOT_RADIUS
 
 
 class FilterController:
@@ -38,6 +41,14 @@ class FilterController:
 
     def __init__(self, **params: Any) -> None:
         self.params = FilterParams.from_mapping({**params, "variant": self.variant})
+        for name, body in (("robot_radius", ROBOT_RADIUS), ("lookahead", LOOKAHEAD)):
+            given = getattr(self.params, name)
+            if abs(given - body) > 1e-12:
+                raise ValueError(
+                    f"{name} = {given:g} m differs from the robots' {body:g} m "
+                    f"(schemas/robot.py), which the world simulates and judges arrival by; "
+                    f"leave {name} out"
+                )
         self._filter: SafetyFilter | None = None
         self._seed = 0
         self._circulation_row = VARIANT_SPECS[self.variant].circulation

@@ -61,6 +61,7 @@ from schemas.messages import (
     Vector3,
 )
 from schemas.peek import peek_pose, peek_scan
+from schemas.robot import ROBOT_RADIUS
 from schemas.session import add_zenoh_arguments, config_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
@@ -532,7 +533,7 @@ def setup_from_args(args: argparse.Namespace) -> AgentSetup:
         ControllerError: the controller cannot be found or built with its parameters.
         ValueError, KeyError: a bad scenario or robot name.
     """
-    from world.scenario import ROBOT_RADIUS, load_scenario
+    from world.scenario import load_scenario
 
     table: dict[str, Any] = {}
     rays, rng, delay = 360, 0.5, 0.0

@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from schemas.robot import LOOKAHEAD, ROBOT_RADIUS
+
 #: Filter variants, selected by name (see :mod:`agents.filter`).
 VARIANTS: tuple[str, ...] = ("cbf-qp", "circulation", "ce-cbf-paper", "ce-cbf")
 
@@ -77,8 +79,8 @@ class FilterParams:
     hold_release: float = 0.3
     hold_threshold: float = 0.99
     min_sample_distance: float = 0.05
-    robot_radius: float = 0.1
-    lookahead: float = 0.06
+    robot_radius: float = ROBOT_RADIUS
+    lookahead: float = LOOKAHEAD
     p_gain: float = 1.0
     scan_median: int = 0
 

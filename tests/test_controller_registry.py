@@ -143,3 +143,9 @@ def test_the_builtin_controllers_are_the_filters_variants():
 
     assert set(registry.builtin_names()) == set(VARIANTS)
     assert registry.builtin_names()[0] == registry.DEFAULT
+
+
+@pytest.mark.parametrize(("name", "value"), [("robot_radius", 0.15), ("lookahead", 0.1)])
+def test_a_builtin_refuses_a_body_other_than_the_robots(name, value):
+    with pytest.raises(ControllerError, match=rf"{name} = {value:g} m differs from the robots'"):
+        registry.build("ce-cbf", {name: value})

@@ -34,8 +34,9 @@ from agents.guard import guarded_step
 from agents.standstill import robot_seed
 from schemas.helpers import yaw_from_quaternion
 from schemas.messages import Time
+from schemas.robot import ROBOT_RADIUS
 from world import outcome
-from world.scenario import ROBOT_RADIUS, Scenario
+from world.scenario import Scenario
 from world.sim import Sim
 
 #: ``on_step(tick, robot, observation, command)``, called after every controller step

@@ -4,7 +4,7 @@
 Per robot, from what crossed the wire (poses and filter records) and the physics:
 
 * **reached** / ``t_reach``: its look-ahead point came within the goal tolerance
-  (:data:`world.sim.GOAL_TOLERANCE`, 0.05 m) of its goal;
+  (:data:`schemas.robot.GOAL_TOLERANCE`, 0.05 m) of its goal;
 * **circulating** (one step): the filter record has ``hold`` or ``k_sts > 0``
   (:func:`is_circulating`); a controller without a circulation row reports
   ``k_sts = NaN`` and never circulates. ``circulation_s`` adds up the steps' periods;

@@ -25,10 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from schemas.robot import ROBOT_RADIUS
 from world.lidar import segment_distances
 
-#: Radius of every robot body (m).
-ROBOT_RADIUS = 0.1
 #: Robot and scenario names must match this.
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
 #: Names no robot may take (the world process publishes under it).

@@ -1,6 +1,6 @@
 """Physics and bookkeeping of a scenario: pymunk bodies, LiDAR scans, per-robot records.
 
-Robots are dynamic discs of radius :data:`~world.scenario.ROBOT_RADIUS` driven as
+Robots are dynamic discs of radius :data:`~schemas.robot.ROBOT_RADIUS` driven as
 unicycles: each :meth:`Sim.step` sets every body's velocity to
 ``v [cos theta, sin theta]`` and its angular velocity to ``omega``, then advances
 pymunk by ``dt``. Walls (polygon outlines, segments) and discs are static
@@ -27,13 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
+from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD, ROBOT_RADIUS
 from world.lidar import SegmentGrid, apply_faults, cast_pairs, min_per_row
-from world.scenario import ROBOT_RADIUS, Scenario
-
-#: A look-ahead point this close to its goal (m) counts as having reached it.
-GOAL_TOLERANCE = 0.05
-#: Distance (m) of the look-ahead point ahead of the robot centre (docs/algorithm.md section 1).
-LOOKAHEAD = 0.06
+from world.scenario import Scenario
 
 _ROBOT, _OBSTACLE = 1, 2
 

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from schemas.helpers import yaw_of
 from tools.viewer.series import Series, Stamped
 from world.outcome import STILL_FOR, is_circulating, still
 
@@ -162,10 +163,6 @@ def natural_key(name: str) -> tuple:
     return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name))
 
 
-def _yaw(q: Any) -> float:
-    return 2.0 * math.atan2(q.z, q.w)
-
-
 def _stamp(header: Any) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
@@ -234,7 +231,7 @@ class RunState:
     def _ingest_robot(self, tr: RobotTrack, topic: str, msg: Any) -> None:
         if topic == "pose":
             p = msg.pose
-            tr.pose.append(_stamp(msg.header), (p.position.x, p.position.y, _yaw(p.orientation)))
+            tr.pose.append(_stamp(msg.header), (p.position.x, p.position.y, yaw_of(p.orientation)))
         elif topic == "goal":
             tr.goal.append(_stamp(msg.header), (msg.point.x, msg.point.y))
         elif topic == "scan":
