@@ -66,6 +66,72 @@ def build_controllers(scenario: Scenario) -> dict[str, tuple[str, Controller]]:
     return out
 
 
+class _Agent:
+    """What one robot's agent process keeps between poses: its scan, where it was taken,
+    recent poses and the previous stamp (:class:`agents.node.AgentNode`, without Zenoh)."""
+
+    def __init__(self) -> None:
+        self.scan: np.ndarray | None = None
+        self.scan_ns: int | None = None
+        self.scan_pose: tuple[float, float, float] | None = None
+        self.history: dict[int, tuple[float, float, float]] = {}
+        self.prev_ns: int | None = None
+
+    def take_scan(self, ranges: np.ndarray, captured_ns: int) -> None:
+        self.scan, self.scan_ns, self.scan_pose = ranges, captured_ns, None
+
+    def observe(
+        self, t_ns: int, pose: tuple[float, float, float], goal: tuple[float, float], lidar: Any
+    ) -> Observation | None:
+        """The observation the agent hands its controller for the pose at ``t_ns``; None
+        while the first scan is still on its way (the agent then sends zero)."""
+        self.history[t_ns] = pose
+        if self.scan is None:
+            return None
+        if self.scan_pose is None:
+            self.scan_pose = self.history.get(self.scan_ns, pose)
+        if len(self.history) > 256:
+            del self.history[next(iter(self.history))]
+        dt = 0.0 if self.prev_ns is None else (t_ns - self.prev_ns) * 1e-9
+        self.prev_ns = t_ns
+        return Observation(
+            stamp=t_ns * 1e-9,
+            dt=dt,
+            pose=pose,
+            goal=goal,
+            ranges=self.scan,
+            angles=lidar.angles,
+            range_max=lidar.range,
+            robot_radius=ROBOT_RADIUS,
+            scan_pose=self.scan_pose,
+            scan_stamp=self.scan_ns * 1e-9,
+        )
+
+
+class _Lidar:
+    """The scans of every robot as the world publishes them: captured every
+    ``scan_every`` ticks, delivered ``scan_delay_ticks`` later, read-only."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.range = scenario.lidar.range
+        self.angles = ray_angles(scenario.lidar.rays)
+        self._queue: deque[tuple[int, int, np.ndarray]] = deque()  # (due tick, ns, scans)
+
+    def due(self, sim: Sim, t_ns: int) -> list[tuple[int, np.ndarray]]:
+        """Capture this tick's scans if one is due; return those delivered now."""
+        sc = self.scenario
+        if sim.tick % sc.scan_every == 0:
+            captured = sim.scans().copy()
+            captured.flags.writeable = False  # the agent's scan is read-only too
+            self._queue.append((sim.tick + sc.scan_delay_ticks, t_ns, captured))
+        out = []
+        while self._queue and self._queue[0][0] <= sim.tick:
+            _, ns, scans = self._queue.popleft()
+            out.append((ns, scans))
+        return out
+
+
 def run_local(
     scenario: Scenario,
     *,
@@ -90,21 +156,13 @@ def run_local(
     sim = Sim(scenario)
     names = scenario.robot_names()
     built = build_controllers(scenario)
-    variants = {n: built[n][0] for n in names}
     ctrl = {n: (controllers or {}).get(n, built[n][1]) for n in names}
     for n in names:
         ctrl[n].reset(seed=(seeds or {}).get(n, robot_seed(n)))
-    books = {n: outcome.RobotBook() for n in names}
+    books = {n: outcome.RobotBook(variant=built[n][0]) for n in names}
     stall = outcome.StallWatch(len(names), scenario.dt)
     stall.push(sim.poses()[:, :2])
-    lidar = scenario.lidar
-    angles = ray_angles(lidar.rays)
-    queue: deque[tuple[int, int, np.ndarray]] = deque()  # (due tick, capture ns, scans)
-    scan: list[np.ndarray | None] = [None] * len(names)
-    scan_ns: list[int | None] = [None] * len(names)
-    scan_pose: list[tuple[float, float, float] | None] = [None] * len(names)
-    history: list[dict[int, tuple[float, float, float]]] = [{} for _ in names]
-    prev_ns: list[int | None] = [None] * len(names)
+    lidar, agents = _Lidar(scenario), [_Agent() for _ in names]
     events: list[dict] = [{"t": 0.0, "kind": "run_started", "robot": "", "other": ""}]
     step_s: list[float] = []
     commands = np.zeros((len(names), 2))
@@ -112,75 +170,25 @@ def run_local(
     while sim.tick < scenario.ticks:
         stamp = Time.from_sec(sim.time)
         t_ns = _ns(stamp)
-        if sim.tick % scenario.scan_every == 0:
-            captured = sim.scans().copy()
-            captured.flags.writeable = False  # the agent's scan is read-only too
-            queue.append((sim.tick + scenario.scan_delay_ticks, _ns(stamp), captured))
-        delivered = []
-        while queue and queue[0][0] <= sim.tick:
-            delivered.append(queue.popleft())
-        goals = sim.goals()
-        reached = sim.reached_times()
+        delivered = lidar.due(sim, t_ns)
+        goals, reached = sim.goals(), sim.reached_times()
         commands[:] = 0.0
         for i, (x, y, th) in enumerate(sim.poses().tolist()):
-            n = names[i]
-            for _, captured_ns, scans in delivered:
-                scan[i], scan_ns[i], scan_pose[i] = scans[i], captured_ns, None
-            pose = _wire_pose(x, y, th)
-            history[i][t_ns] = pose
-            if scan[i] is None:  # the first scan is still on its way: the agent sends zero
+            for captured_ns, scans in delivered:
+                agents[i].take_scan(scans[i], captured_ns)
+            goal = (float(goals[i, 0]), float(goals[i, 1]))
+            obs = agents[i].observe(t_ns, _wire_pose(x, y, th), goal, lidar)
+            if obs is None:
                 continue
-            if scan_pose[i] is None:
-                scan_pose[i] = history[i].get(scan_ns[i], pose)
-            if len(history[i]) > 256:
-                del history[i][next(iter(history[i]))]
-            dt = 0.0 if prev_ns[i] is None else (t_ns - prev_ns[i]) * 1e-9
-            prev_ns[i] = t_ns
-            obs = Observation(
-                stamp=t_ns * 1e-9,
-                dt=dt,
-                pose=pose,
-                goal=(float(goals[i, 0]), float(goals[i, 1])),
-                ranges=scan[i],
-                angles=angles,
-                range_max=lidar.range,
-                robot_radius=ROBOT_RADIUS,
-                scan_pose=scan_pose[i],
-                scan_stamp=scan_ns[i] * 1e-9,
-            )
             s0 = time.perf_counter()
-            cmd, _fault = guarded_step(ctrl[n], obs)
+            cmd, _fault = guarded_step(ctrl[names[i]], obs)
             step_s.append(time.perf_counter() - s0)
             commands[i] = (cmd.v, cmd.omega)
-            u, u_nom = _norm(cmd.u), _norm(cmd.u_nom)
-            books[n].add_record(
-                stamp=stamp.sec + stamp.nanosec * 1e-9,
-                variant=variants[n],
-                hold=bool(cmd.hold),
-                k_sts=_real(cmd.k_sts),
-                speed=u,
-                nominal_speed=u_nom,
-                status=str(cmd.status),
-                period=scenario.dt,
-                reached_at=None if math.isnan(reached[i]) else float(reached[i]),
-            )
+            _book(books[names[i]], obs.stamp, cmd, scenario.dt, reached[i])
             if on_step is not None:
-                on_step(sim.tick, n, obs, cmd)
+                on_step(sim.tick, names[i], obs, cmd)
         info = sim.step(commands)
-        stall.push(sim.poses()[:, :2])
-        moved = stall.moved()
-        for ev in info.events:
-            events.append(
-                {"t": ev.time, "kind": ev.kind, "robot": names[ev.robot], "other": ev.other}
-            )
-        if moved is not None:
-            now_reached = sim.reached_times()
-            for i in np.flatnonzero(outcome.still_mask(moved)):
-                at = None if math.isnan(now_reached[i]) else float(now_reached[i])
-                if books[names[i]].watch(sim.time, moved[i], at):
-                    events.append(
-                        {"t": sim.time, "kind": "deadlock", "robot": names[i], "other": ""}
-                    )
+        events += _step_events(sim, info, names, stall, books)
         if stop_at_goal and sim.all_reached():
             break
     loop_s = time.monotonic() - loop0
@@ -197,6 +205,45 @@ def run_local(
         latency_s=step_s,
         events=events,
     )
+
+
+def _book(book: outcome.RobotBook, stamp: float, cmd: Command, dt: float, reached: float) -> None:
+    """The record of one step, as the world books the FilterRecord it receives."""
+    book.add_record(
+        stamp=stamp,
+        variant=book.variant,
+        hold=bool(cmd.hold),
+        k_sts=_real(cmd.k_sts),
+        speed=_norm(cmd.u),
+        nominal_speed=_norm(cmd.u_nom),
+        status=str(cmd.status),
+        period=dt,
+        reached_at=None if math.isnan(reached) else float(reached),
+    )
+
+
+def _step_events(
+    sim: Sim,
+    info: Any,
+    names: list[str],
+    stall: outcome.StallWatch,
+    books: Mapping[str, outcome.RobotBook],
+) -> list[dict]:
+    """The step's contact and goal events, then the stall check as the world makes it."""
+    events = [
+        {"t": ev.time, "kind": ev.kind, "robot": names[ev.robot], "other": ev.other}
+        for ev in info.events
+    ]
+    stall.push(sim.poses()[:, :2])
+    moved = stall.moved()
+    if moved is None:
+        return events
+    reached = sim.reached_times()
+    for i in np.flatnonzero(outcome.still_mask(moved)):
+        at = None if math.isnan(reached[i]) else float(reached[i])
+        if books[names[i]].watch(sim.time, moved[i], at):
+            events.append({"t": sim.time, "kind": "deadlock", "robot": names[i], "other": ""})
+    return events
 
 
 def _real(x: Any) -> float:
