@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -126,6 +127,15 @@ class _Steepest:
 
 _NO_POINTS = np.zeros((0, 2))
 _NO_BETA = np.zeros(0)
+
+
+#: What the free-space or the obstacle branch of a step decided, positional (a tuple is
+#: built in ~0.1 us, a dataclass in ~1.5 us, at 50 Hz per robot): u, status, h, grad,
+#: k_cir, k_sts, u_cir, points, beta, iterations, solver, reason (None: the scan
+#: reading's reason stands). Units m/s, rad; h dimensionless.
+_Step = tuple
+
+_NO_CIR = (0.0, 0.0)
 
 
 class SafetyFilter:
@@ -327,6 +337,8 @@ class SafetyFilter:
         return k_cir
 
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
+        """One step (the public :meth:`step` times it): inputs read, then free space or the
+        GP and the QP (docs/algorithm.md sections 1-7)."""
         p = self.params
         try:
             px, py, th = map(float, pose)
@@ -347,101 +359,30 @@ class SafetyFilter:
         reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
         if not reading.ok:
             return self._refuse("bad_scan", reading.reason, reading.n_invalid)
-        reason = reading.reason
 
         cos_th = math.cos(th)
         sin_th = math.sin(th)
         lx = px + p.lookahead * cos_th
         ly = py + p.lookahead * sin_th
-        unx, uny = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
-        spec = self.spec
-        n_detected = len(reading.rays)
-        u_cir = (0.0, 0.0)
-        iterations = 0
-        qp_solver = ""
-
-        if n_detected == 0:
-            # Nothing detected: no map constraint; the input bounds still hold.
-            bnd = self._qp.bound
-            ux = min(max(unx, -bnd), bnd)
-            uy = min(max(uny, -bnd), bnd)
-            h, ghx, ghy = 1.0, 0.0, 0.0
-            k_cir, k_sts = -1.0, -p.speed_limit
-            points = _NO_POINTS
-            beta = _NO_BETA
-            status = "no_obstacle"
+        unom = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
+        if len(reading.rays) == 0:
+            step = self._free_step(unom)
         else:
-            directions = self._table.unit[reading.rays]
-            rot = (
-                complex(cos_th, sin_th)
-                if scan_pose is None
-                else complex(math.cos(sth), math.sin(sth))
+            scan_rot = None if scan_pose is None else sth
+            step = self._obstacle_step(
+                reading, unom, (px, py, th), (lx, ly), (sx, sy, scan_rot), (gxg, gyg)
             )
-            directions *= rot
-            local = self._gp.from_rays(directions, reading.ranges, lx - sx, ly - sy)
-            h = local.h
-            ghx, ghy = local.grad
-            beta = local.beta
-            if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
-                return self._refuse("bad_scan", "the GP of this scan is not finite")
-            origin = self._origin
-            origin[0] = sx
-            origin[1] = sy
-            points = local.points + origin
-
-            dist = math.hypot(px - gxg, py - gyg)
-            k_free = circulation_coefficient(unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b)
-            if spec.policy:
-                k_cir = self._policy_step(
-                    k_free, dist, (unx, uny), (ghx, ghy), directions, reading.ranges,
-                    robot=(px, py), origin=(sx, sy), goal=(gxg, gyg),
-                )  # fmt: skip
-                theta_cir = self.policy_state.sign * (math.pi / 2.0)
-            else:
-                k_cir = self._published_hold_step(k_free, dist)
-                theta_cir = spec.theta_cir
-            k_sts = status_bound(k_cir, k_abs=p.k_abs, speed_limit=p.speed_limit)
-
-            cir = None
-            if spec.circulation and (ghx != 0.0 or ghy != 0.0):
-                u_cir = circulation_direction(ghx, ghy, theta_cir)
-                cir = u_cir
-            res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, cir, k_sts)
-            iterations = res.iterations
-            qp_solver = res.solver
-            status = "solved"
-            if not res.feasible and spec.policy:
-                # Safety before circulation: drop the circulation row. With the CBF row
-                # alone still infeasible (h too far below c for the input box), raise h
-                # at a fraction of the fastest rate the box allows, closest to u_nom;
-                # if even that fails numerically, the input that raises h fastest.
-                res = self._qp.solve((unx, uny), (ghx, ghy), p.offset - h, None, k_sts)
-                iterations += res.iterations
-                status = "solved_without_circulation"
-                if not res.feasible:
-                    bnd = self._qp.bound
-                    rate = self.policy_config.climb * bnd * (abs(ghx) + abs(ghy))
-                    res = self._qp.solve((unx, uny), (ghx, ghy), rate, None, k_sts)
-                    iterations += res.iterations
-                    status = "climb"
-                    if not res.feasible:
-                        res = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
-                        status = "steepest_ascent"
-            if res.feasible:
-                ux, uy = res.ux, res.uy
-            else:
-                ux, uy = self._prev_u
-                status = "infeasible_kept_previous"
-                reason = res.status + (f"; {reason}" if reason else "")
-
+            if isinstance(step, StepRecord):  # the GP of this scan is not finite
+                return step
+        (ux, uy), status, h, grad, k_cir, k_sts, u_cir, points, beta, its, solver, why = step
         self._prev_u = (ux, uy)
         v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
-        vectors = np.array(((ghx, ghy), (unx, uny), (ux, uy), u_cir))
+        vectors = np.array((grad, unom, (ux, uy), u_cir))
         # positional: keyword construction of this 21-field record costs ~0.7 us a step
         return StepRecord(
             p.variant,
             status,
-            reason,
+            why if why is not None else reading.reason,
             h,
             vectors[0],  # grad_h
             k_cir,
@@ -453,10 +394,123 @@ class SafetyFilter:
             omega,
             len(points),  # n_points
             points,
-            n_detected,
+            len(reading.rays),  # n_detected
             reading.n_invalid,
             vectors[3],  # u_cir
             beta,
-            iterations,
-            qp_solver,
+            its,
+            solver,
         )
+
+    def _free_step(self, unom: tuple[float, float]) -> _Step:
+        """Nothing detected: no map constraint; the input bounds still hold."""
+        bnd = self._qp.bound
+        u = (min(max(unom[0], -bnd), bnd), min(max(unom[1], -bnd), bnd))
+        k_sts = -self.params.speed_limit
+        return (
+            u,
+            "no_obstacle",
+            1.0,
+            _NO_CIR,
+            -1.0,
+            k_sts,
+            _NO_CIR,
+            _NO_POINTS,
+            _NO_BETA,
+            0,
+            "",
+            None,
+        )
+
+    def _obstacle_step(self, reading, unom, robot, look, scan, goal) -> _Step | StepRecord:
+        """Returns in range: the GP's h and grad h at the look-ahead point ``look``, the
+        circulation (by the variant's rule) and the QP. ``robot`` is the pose, ``scan`` the
+        scan origin ``(x, y, theta or None = the pose's heading)``, all in m and rad."""
+        p, spec = self.params, self.spec
+        px, py, th = robot
+        sx, sy, sth = scan
+        directions = self._table.unit[reading.rays]
+        directions *= (
+            complex(math.cos(th), math.sin(th))
+            if sth is None
+            else complex(math.cos(sth), math.sin(sth))
+        )
+        local = self._gp.from_rays(directions, reading.ranges, look[0] - sx, look[1] - sy)
+        h = local.h
+        ghx, ghy = local.grad
+        if not (math.isfinite(h) and math.isfinite(ghx) and math.isfinite(ghy)):
+            return self._refuse("bad_scan", "the GP of this scan is not finite")
+        origin = self._origin
+        origin[0] = sx
+        origin[1] = sy
+        points = local.points + origin
+
+        unx, uny = unom
+        dist = math.hypot(px - goal[0], py - goal[1])
+        k_free = circulation_coefficient(unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b)
+        if spec.policy:
+            k_cir = self._policy_step(
+                k_free, dist, unom, (ghx, ghy), directions, reading.ranges,
+                robot=(px, py), origin=(sx, sy), goal=goal,
+            )  # fmt: skip
+            theta_cir = self.policy_state.sign * (math.pi / 2.0)
+        else:
+            k_cir = self._published_hold_step(k_free, dist)
+            theta_cir = spec.theta_cir
+        k_sts = status_bound(k_cir, k_abs=p.k_abs, speed_limit=p.speed_limit)
+
+        u_cir, cir = _NO_CIR, None
+        if spec.circulation and (ghx != 0.0 or ghy != 0.0):
+            u_cir = cir = circulation_direction(ghx, ghy, theta_cir)
+        res, status, iterations, solver = self._solve(unom, (ghx, ghy), h, cir, k_sts)
+        reason = None
+        if res.feasible:
+            u = (res.ux, res.uy)
+        else:
+            u = self._prev_u
+            status = "infeasible_kept_previous"
+            reason = res.status + (f"; {reading.reason}" if reading.reason else "")
+        grad = (ghx, ghy)
+        return (
+            u,
+            status,
+            h,
+            grad,
+            k_cir,
+            k_sts,
+            u_cir,
+            points,
+            local.beta,
+            iterations,
+            solver,
+            reason,
+        )
+
+    def _solve(self, unom, grad, h, cir, k_sts) -> tuple[Any, str, int, str]:
+        """The QP, and for ce-cbf its fallbacks: ``(answer, status, iterations, solver of
+        the first solve)``.
+
+        Safety before circulation: an infeasible QP is solved again without its
+        circulation row. With the CBF row alone still infeasible (h too far below c for
+        the input box), the input closest to u_nom that raises h at a fraction of the
+        fastest rate the box allows; if even that fails numerically, the input that
+        raises h fastest.
+        """
+        p = self.params
+        ghx, ghy = grad
+        res = self._qp.solve(unom, grad, p.offset - h, cir, k_sts)
+        iterations, solver = res.iterations, res.solver
+        if res.feasible or not self.spec.policy:
+            return res, "solved", iterations, solver
+        res = self._qp.solve(unom, grad, p.offset - h, None, k_sts)
+        iterations += res.iterations
+        if res.feasible:
+            return res, "solved_without_circulation", iterations, solver
+        bnd = self._qp.bound
+        rate = self.policy_config.climb * bnd * (abs(ghx) + abs(ghy))
+        res = self._qp.solve(unom, grad, rate, None, k_sts)
+        iterations += res.iterations
+        if res.feasible:
+            return res, "climb", iterations, solver
+        steepest = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
+        return steepest, "steepest_ascent", iterations, solver
