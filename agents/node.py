@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import gc
 import math
+import queue
 import signal
 import sys
 import threading
@@ -68,6 +69,12 @@ from schemas.session import add_zenoh_arguments, config_from_args
 SCAN_SLACK_NS = 1_000_000_000
 #: recent poses kept (by stamp) to find where a delayed scan was taken
 POSE_HISTORY = 256
+#: the job asking the controller's thread for reset(seed=...)
+_RESET = object()
+
+
+class _Stopped(Exception):
+    """The controller's thread was asked to end."""
 
 
 def filter_record_msg(
@@ -199,13 +206,13 @@ class AgentNode:
         # The controller runs in a thread of its own, fed one observation at a time (the
         # newest); _out serialises what the two threads put on the wire.
         self._out = threading.Lock()
-        self._work = threading.Condition()
-        self._job: tuple[Time, Observation] | None = None
-        self._reset_pending = True  # reset(seed=...) before the first step
+        self._jobs: queue.SimpleQueue[Any] = queue.SimpleQueue()  # (stamp, obs) | _RESET | None
+        self._jobs.put(_RESET)  # reset(seed=...) before the first step
+        self._state = threading.Lock()  # guards _queued, _busy, _hung
+        self._queued = 1  # jobs handed over and not yet done (flush waits for 0)
         self._busy: tuple[Time, float] | None = None  # (stamp, monotonic start) of the step
         self._hung = False  # the step in progress is past its deadline and was answered
         self._idle = threading.Event()
-        self._idle.set()
         self._worker = threading.Thread(target=self._serve, name=f"{robot}-controller", daemon=True)
         self._worker.start()
         # Inputs are handled right in Zenoh's callback threads, under one lock.
@@ -345,47 +352,69 @@ class AgentNode:
             scan_pose=self._scan_pose,
             scan_stamp=None if self._scan_ns is None else self._scan_ns * 1e-9,
         )
-        with self._work:
-            if self._hung:  # the previous step still hangs: zero, at once
-                hung_for = time.monotonic() - self._busy[1] if self._busy else 0.0
-                self._answer_fault(
-                    stamp, "controller_timeout", f"the controller is still busy ({hung_for:.1f} s)"
-                )
-                return
-            self._job = (stamp, obs)
-            self._idle.clear()
-            self._work.notify()
+        with self._state:
+            hung = self._hung
+            if not hung:
+                self._queued += 1
+                self._idle.clear()
+        if hung:  # the previous step still hangs: zero, at once
+            self._answer_fault(stamp, "controller_timeout", "the controller is still busy")
+            return
+        self._jobs.put((stamp, obs))
 
     # ---- the controller's thread ------------------------------------------------------
 
     def _request_reset(self) -> None:
-        with self._work:
-            self._reset_pending = True
-            self._job = None
+        with self._state:
+            self._queued += 1
+            self._idle.clear()
+        self._jobs.put(_RESET)
+
+    def _next_job(self) -> tuple[bool, tuple[Time, Observation] | None]:
+        """Block for the next job; ``(reset first, the newest observation or None)``; the
+        observations it overtook are dropped (only the newest is answered)."""
+        reset, job, taken = False, None, 0
+        item = self._jobs.get()
+        while True:
+            if item is None:  # stop
+                raise _Stopped
+            taken += 1
+            if item is _RESET:
+                reset, job = True, None
+            else:
+                job = item
+            try:
+                item = self._jobs.get_nowait()
+            except queue.Empty:
+                break
+        with self._state:
+            self._queued -= taken - (job is not None)
+            if job is not None:
+                self._busy = (job[0], time.monotonic())
+            elif self._queued == 0:
+                self._idle.set()
+        return reset, job
 
     def _serve(self) -> None:
         """The controller's thread: reset when asked, then step each observation handed over."""
         while True:
-            with self._work:
-                while self._job is None and not self.stop.is_set():
-                    self._idle.set()
-                    self._work.wait(0.2)
-                if self.stop.is_set():
-                    self._idle.set()
-                    return
-                stamp, obs = self._job
-                self._job = None
-                reset, self._reset_pending = self._reset_pending, False
-                self._busy = (stamp, time.monotonic())
+            try:
+                reset, job = self._next_job()
+            except _Stopped:
+                self._idle.set()
+                return
             if reset:
                 try:
                     self.controller.reset(seed=self.seed)
                 except Exception:
                     self._report_fault("controller_error", traceback.format_exc(), "reset")
+            if job is None:
+                continue
+            stamp, obs = job
             t0 = time.perf_counter_ns()
             cmd, fault = guarded_step(self.controller, obs)
             took_us = (time.perf_counter_ns() - t0) * 1e-3
-            with self._work:
+            with self._state:
                 late = self._hung
                 self._busy, self._hung = None, False
             if late:
@@ -394,15 +423,20 @@ class AgentNode:
                     f"the controller's step took {took_us * 1e-6:.1f} s, past the "
                     f"{self.step_deadline} s deadline; that answer was dropped",
                 )
-                continue
-            if fault is not None:
-                self._report_fault(cmd.status, fault, "step")
-            with self._out:
-                self._rec.put(
-                    filter_record_msg(self.robot, stamp, self._rec.seq, self.variant, cmd, took_us)
-                )
-                self._cmd.put(self._twist(stamp, cmd.v, cmd.omega))
-                self.steps += 1
+            else:
+                if fault is not None:
+                    self._report_fault(cmd.status, fault, "step")
+                with self._out:
+                    rec = filter_record_msg(
+                        self.robot, stamp, self._rec.seq, self.variant, cmd, took_us
+                    )
+                    self._rec.put(rec)
+                    self._cmd.put(self._twist(stamp, cmd.v, cmd.omega))
+                    self.steps += 1
+            with self._state:
+                self._queued -= 1
+                if self._queued == 0:
+                    self._idle.set()
 
     def _report_fault(self, status: str, detail: str, where: str) -> None:
         """Count a controller fault; print the first of each kind with its traceback."""
@@ -450,21 +484,29 @@ class AgentNode:
 
     def run(self) -> None:
         """Serve until ``stop`` is set (inputs arrive on Zenoh's threads; this is the watchdog)."""
-        while not self.stop.wait(0.05):
-            with self._lock:
-                self._watchdog()
+        try:
+            while not self.stop.wait(0.05):
+                with self._lock:
+                    self._watchdog()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the controller's thread (after the step it may be in)."""
+        self.stop.set()
+        self._jobs.put(None)
 
     def _watchdog(self) -> None:
         now = time.monotonic()
-        with self._work:
+        with self._state:
             busy = self._busy
-            if busy is not None and not self._hung and now - busy[1] > self.step_deadline:
+            late = busy is not None and not self._hung and now - busy[1] > self.step_deadline
+            if late:
                 self._hung = True
-                self._answer_fault(
-                    busy[0],
-                    "controller_timeout",
-                    f"step() took longer than the {self.step_deadline} s deadline",
-                )
+        if late:
+            self._answer_fault(
+                busy[0], "controller_timeout", f"step() took longer than {self.step_deadline} s"
+            )
         if self._pose_msg is not None and now - self._pose_since > self.input_wait:
             self._try_answer(force=True)
         if not self._world_missing and now - self._last_pose_wall > self.world_timeout:

@@ -87,6 +87,7 @@ class RunConfig:
     secure: bool = False
     view_wait: bool = True
     on_summary: Any = None
+    on_start: Any = None  # called with the Launcher once every process is started
 
 
 class Launcher:
@@ -336,6 +337,8 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
         viewer_url = None
         try:
             world = launcher.start_all()
+            if cfg.on_start is not None:
+                cfg.on_start(launcher)
             if cfg.progress:
                 progress = Progress(
                     launcher.monitor_config(),

@@ -1,0 +1,233 @@
+"""``zencbf bench scale [--robots 4,8,...] [--duration S] [--md F] [--png F]``: what each
+robot costs.
+
+For each N, one N-robot circle swap through the real stack (router, world, N agent
+processes, no recorder; lockstep), and per N:
+
+* the lockstep loop's real-time factor (simulated s per wall s, start-up excluded);
+* scan-to-command latency p50 and p99 (ms), from the world's summary;
+* CPU seconds per robot-step, split into world, router and agents: each process's
+  user + system time (``/proc/<pid>/stat``) between simulated times 1 s and
+  ``duration - 1`` s, read when the world's clock passes them, divided by N x ticks;
+* resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents.
+
+``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
+Runs need the machine to themselves: another job beside them slows every figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from tools.bench_run import swap_radius
+from tools.run import RunConfig, run_scenario
+from world.scenario import ScenarioError, parse_scenario, swap_scenario_toml
+
+DEFAULT_ROBOTS = "4,8,16,32,64,128"
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def process_cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of ``pid`` so far, or None when it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def process_rss_mib(pid: int) -> float | None:
+    """Resident memory of ``pid`` (MiB), or None when it is gone."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+class Sampler:
+    """Reads every process's CPU time (and the agents' memory) when the world's clock
+    passes two simulated times, from a Zenoh subscription to the run's clock."""
+
+    def __init__(self, t1: float, t2: float) -> None:
+        self.t1, self.t2 = t1, t2
+        self.readings: list[dict[str, Any]] = []
+        self._launcher: Any = None
+        self._session: Any = None
+        self._lock = threading.Lock()
+
+    def on_start(self, launcher: Any) -> None:
+        import zenoh
+
+        from schemas import keys
+        from schemas.codec import decode
+        from schemas.messages import Clock
+
+        def on_clock(sample: zenoh.Sample) -> None:
+            self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
+
+        self._launcher = launcher
+        self._session = zenoh.open(launcher.monitor_config())
+        self._session.declare_subscriber(keys.world_key(launcher.cfg.prefix, "clock"), on_clock)
+
+    def _tick(self, t: float) -> None:
+        with self._lock:
+            due = (self.t1, self.t2)[len(self.readings)] if len(self.readings) < 2 else None
+            if due is None or t < due:
+                return
+            self.readings.append(self._read(t))
+
+    def _read(self, t: float) -> dict[str, Any]:
+        cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
+        rss = []
+        for child in self._launcher.children:
+            role = "agents" if child.name.startswith("agent") else child.name
+            if role not in cpu:
+                continue
+            used = process_cpu_s(child.proc.pid)
+            cpu[role] += used or 0.0
+            if role == "agents":
+                rss.append(process_rss_mib(child.proc.pid) or 0.0)
+        return {"t": t, "wall": time.monotonic(), "cpu": cpu, "rss": rss}
+
+    def close(self) -> None:
+        if self._session is not None:
+            self._session.close()
+            self._session = None
+
+
+def measure(n: int, duration: float) -> dict[str, Any]:
+    """One N-robot swap through the stack; its figures (see the module docstring)."""
+    text = swap_scenario_toml(n, swap_radius(n), name=f"swap{n}", duration=duration)
+    scenario = parse_scenario(text, source=f"swap --n {n}")
+    sampler = Sampler(1.0, duration - 1.0)
+    cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start)
+    cfg.extra_world_args = ["--run-to-end"]
+    try:
+        code, summary = run_scenario(cfg)
+    finally:
+        sampler.close()
+    if summary is None or len(sampler.readings) < 2:
+        return {"robots": n, "error": f"the run failed (exit {code}) or ended early"}
+    a, b = sampler.readings
+    ticks = (b["t"] - a["t"]) / scenario.dt
+    per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
+    return {
+        "robots": n,
+        "realtime_factor": summary["realtime_factor"],
+        "window_rtf": (b["t"] - a["t"]) / (b["wall"] - a["wall"]),
+        "latency_p50_ms": summary["scan_to_command"]["p50_ms"],
+        "latency_p99_ms": summary["scan_to_command"]["p99_ms"],
+        "cpu_ms_per_robot_step": per_step,
+        "cpu_ms_per_robot_step_total": sum(per_step.values()),
+        "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
+        "timeouts": sum(r["timeouts"] for r in summary["robots"]),
+    }
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """The markdown table of :func:`measure` results."""
+    lines = [
+        "| agents | real-time factor | latency p50 / p99 (ms) | CPU ms per robot-step: world "
+        "/ router / agents / all | RSS per agent (MiB) |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['robots']} | {r['error']} | | | |")
+            continue
+        c = r["cpu_ms_per_robot_step"]
+        lines.append(
+            f"| {r['robots']} | {r['window_rtf']:.2f}x | {r['latency_p50_ms']:.1f} / "
+            f"{r['latency_p99_ms']:.1f} | {c['world']:.3f} / {c['router']:.3f} / "
+            f"{c['agents']:.3f} / {r['cpu_ms_per_robot_step_total']:.3f} | "
+            f"{r['rss_mib_per_agent']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """Real-time factor, latency and CPU per robot-step against the robot count."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if "error" not in r]
+    n = [r["robots"] for r in ok]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    axes[0].plot(n, [r["window_rtf"] for r in ok], "o-")
+    axes[0].axhline(1.0, color="grey", lw=0.8)
+    axes[0].set(xscale="log", yscale="log", xlabel="agent processes", ylabel="real-time factor")
+    axes[1].plot(n, [r["latency_p50_ms"] for r in ok], "o-", label="p50")
+    axes[1].plot(n, [r["latency_p99_ms"] for r in ok], "s--", label="p99")
+    axes[1].set(xscale="log", yscale="log", xlabel="agent processes", ylabel="scan-to-command (ms)")
+    axes[1].legend()
+    bottom = [0.0] * len(ok)
+    for role in ("world", "router", "agents"):
+        vals = [r["cpu_ms_per_robot_step"][role] for r in ok]
+        axes[2].bar([str(x) for x in n], vals, bottom=bottom, label=role)
+        bottom = [a + b for a, b in zip(bottom, vals, strict=True)]
+    axes[2].set(xlabel="agent processes", ylabel="CPU ms per robot-step")
+    axes[2].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robots", default=DEFAULT_ROBOTS, help=f"N values ({DEFAULT_ROBOTS})")
+    parser.add_argument(
+        "--duration", type=float, default=12.0, help="simulated seconds per run (12)"
+    )
+    parser.add_argument("--md", metavar="FILE", help="write the table (with machine and commit)")
+    parser.add_argument("--png", metavar="FILE", help="write the plot")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+
+
+def main(args: argparse.Namespace) -> int:
+    from tools.suite import machine
+
+    try:
+        counts = [int(x) for x in args.robots.split(",") if x.strip()]
+    except ValueError:
+        print(f"error: --robots must be numbers, e.g. {DEFAULT_ROBOTS}", file=sys.stderr)
+        return 2
+    if args.duration <= 2.0 or not counts or min(counts) < 1:
+        print("error: --duration must be > 2 s and --robots >= 1", file=sys.stderr)
+        return 2
+    rows = []
+    for n in counts:
+        try:
+            rows.append(measure(n, args.duration))
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(table(rows[-1:]).splitlines()[-1], file=sys.stderr, flush=True)
+    text = table(rows)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        print(text)
+    if args.md:
+        m = machine()
+        head = (
+            f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g}` at "
+            f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
+            f"{m['cores']} cores, Python {m['python']}, load average "
+            f"{os.getloadavg()[0]:.1f} at the end\n\n"
+        )
+        Path(args.md).write_text(head + text + "\n")
+    if args.png:
+        plot(rows, Path(args.png))
+    return 0
