@@ -575,7 +575,7 @@ def setup_from_args(args: argparse.Namespace) -> AgentSetup:
         ControllerError: the controller cannot be found or built with its parameters.
         ValueError, KeyError: a bad scenario or robot name.
     """
-    from world.scenario import load_scenario
+    from schemas.scenario import load_scenario
 
     table: dict[str, Any] = {}
     rays, rng, delay = 360, 0.5, 0.0

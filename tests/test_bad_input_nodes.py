@@ -17,8 +17,8 @@ from agents.node import AgentNode
 from schemas.bus import Received
 from schemas.codec import encode
 from schemas.helpers import point_msg, pose_msg, scan_msg, twist_msg
+from schemas.scenario import load_scenario
 from world.node import WorldNode
-from world.scenario import load_scenario
 
 FUZZ = settings(
     max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]

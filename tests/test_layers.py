@@ -27,16 +27,9 @@ ALLOWED: dict[str, frozenset[str]] = {
 }
 PROJECT = frozenset(ALLOWED) | {"tests"}
 
-#: Violations that exist today, as (importing file, imported module). They are to be
-#: removed (issue 15), not added to: delete an entry when its import goes away (the
-#: test below says when), and never add one.
-KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset(
-    {
-        # The agent process reads its robot's [filter] table and LiDAR set-up from a
-        # scenario file with world.scenario.load_scenario (inside params_from_args).
-        ("agents/node.py", "world.scenario"),
-    }
-)
+#: Violations that exist today, as (importing file, imported module): none. Never add one;
+#: move the shared piece down a layer instead (as scenario files went to schemas/).
+KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset()
 
 
 def imports_of(source: str, *, package: str = "") -> list[tuple[int, str]]:
@@ -122,7 +115,7 @@ def test_the_known_violations_still_exist():
     ("source", "package", "expected"),
     [
         ("import world.sim\n", "agents", "world.sim"),
-        ("def f():\n    from world.scenario import load_scenario\n", "agents", "world.scenario"),
+        ("def f():\n    from world.sim import Sim\n", "agents", "world.sim"),
         (
             "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from tools import run\n",
             "world",

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from schemas.scenario import ScenarioError, load_scenario, parse_scenario
 from tests.plugins.faulty import Straight
 from tools.controllers import with_controllers
 from tools.local import run_local
-from world.scenario import ScenarioError, load_scenario, parse_scenario
 
 PLUGIN_SCENE = """
 name = "mine"

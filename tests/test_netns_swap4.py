@@ -25,9 +25,9 @@ from pathlib import Path
 
 import pytest
 
+from schemas.scenario import load_scenario
 from tests.stack import logs, spawn, stop
 from tools.secure import SecureRun
-from world.scenario import load_scenario
 
 pytestmark = pytest.mark.stack
 

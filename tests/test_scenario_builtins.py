@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from world.scenario import (
+from schemas.scenario import (
     Polygon,
     ScenarioError,
     builtin_names,

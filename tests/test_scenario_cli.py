@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from schemas.scenario import builtin_names, parse_scenario
 from tools.cli import main
-from world.scenario import builtin_names, parse_scenario
 
 
 def test_scenarios_lists_every_builtin(capsys):

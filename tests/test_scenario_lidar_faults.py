@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from world.scenario import (
+from schemas.scenario import (
     LIDAR_MODELS,
     LidarConfig,
     ScenarioError,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from world.scenario import ScenarioError, parse_scenario, swap_scenario_toml
+from schemas.scenario import ScenarioError, parse_scenario, swap_scenario_toml
 
 
 def swap(*args, **kwargs):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from world.scenario import ScenarioError, parse_scenario
+from schemas.scenario import ScenarioError, parse_scenario
 
 ROBOT = """
 [[robots]]

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
+from schemas.scenario import load_scenario
 from tools.secure import EGRESS, INGRESS, Grant, SecureRun, grants_of, username
-from world.scenario import load_scenario
 
 P = "zencbf"
 ROBOTS = ["tb0", "tb1", "tb2", "tb3"]

@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
+from schemas.scenario import load_scenario
 from tests.stack import logs, spawn, stop
 from tools.run import free_port
 from tools.secure import SecureRun
-from world.scenario import load_scenario
 
 pytestmark = pytest.mark.stack
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from schemas.scenario import Circle, Polygon, RobotSpec, load_scenario, parse_scenario
 from tools.suite import parse_families
 from tools.suite_families import (
     FAMILIES,
@@ -21,7 +22,6 @@ from tools.suite_families import (
     placement_problems,
     swap_radius,
 )
-from world.scenario import Circle, Polygon, RobotSpec, load_scenario, parse_scenario
 
 SWAPS = [f"swap-{n}" for n in SWAP_SIZES]
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from schemas.scenario import parse_scenario
 from world.lidar import apply_faults
-from world.scenario import parse_scenario
 from world.sim import Sim
 
 RANGE = 0.5

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import pytest
 
+from schemas.scenario import Scenario, load_scenario
 from tools.local import run_local
-from world.scenario import Scenario, load_scenario
 
 
 def closed_loop(scenario: Scenario) -> dict[str, object]:

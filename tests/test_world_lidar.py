@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from schemas.scenario import load_scenario
 from world.lidar import SegmentGrid, cast
-from world.scenario import load_scenario
 
 NO_CIRCLES = np.empty((0, 3))
 NO_SEGMENTS = np.empty((0, 4))

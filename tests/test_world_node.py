@@ -15,8 +15,8 @@ from schemas.bus import Received
 from schemas.codec import encode
 from schemas.helpers import twist_msg
 from schemas.messages import Header, Time
+from schemas.scenario import load_scenario
 from world.node import WorldNode
-from world.scenario import load_scenario
 
 
 class _Sample:

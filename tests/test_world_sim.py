@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from world.scenario import load_scenario, parse_scenario
+from schemas.scenario import load_scenario, parse_scenario
 from world.sim import Limits, Sim
 
 DATA = Path(__file__).parent / "data" / "world_nonconvex_replay.npz"

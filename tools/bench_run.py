@@ -16,8 +16,8 @@ import json
 import statistics
 import sys
 
+from schemas.scenario import ScenarioError, load_scenario, parse_scenario, swap_scenario_toml
 from tools.run import RunConfig, run_scenario
-from world.scenario import ScenarioError, load_scenario, parse_scenario, swap_scenario_toml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

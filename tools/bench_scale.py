@@ -27,9 +27,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from schemas.scenario import ScenarioError, parse_scenario, swap_scenario_toml
 from tools.bench_run import swap_radius
 from tools.run import RunConfig, run_scenario
-from world.scenario import ScenarioError, parse_scenario, swap_scenario_toml
 
 DEFAULT_ROBOTS = "4,8,16,32,64,128"
 _TICK = os.sysconf("SC_CLK_TCK")

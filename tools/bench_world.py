@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from world.scenario import Scenario, parse_scenario
+from schemas.scenario import Scenario, parse_scenario
 from world.sim import Sim
 
 SPACING = 0.6  #: m between neighbouring robots

@@ -1,7 +1,7 @@
 """Controllers for a whole scenario: ``--variant`` and ``--set`` applied, every robot's
 controller found and its parameters checked before any process starts.
 
->>> from world.scenario import load_scenario
+>>> from schemas.scenario import load_scenario
 >>> sc, notes = with_controllers(load_scenario("swap4"), variant="cbf-qp", sets={"k_abs": 0.1})
 >>> sc.robot_params("tb0")["variant"], sc.robot_params("tb0")["k_abs"], notes
 ('cbf-qp', 0.1, [])
@@ -14,7 +14,7 @@ from typing import Any
 
 from agents import registry
 from agents.controller import ControllerError
-from world.scenario import Scenario, ScenarioError
+from schemas.scenario import Scenario, ScenarioError
 
 
 def with_controllers(

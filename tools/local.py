@@ -7,7 +7,7 @@ the same keys as ``zencbf run --summary``). What each robot sees is what its age
 be handed: the pose as it reads back from the wire, the newest scan published by then
 (``[lidar] period`` and ``delay`` included) with the pose it was taken from, and its goal.
 
->>> from world.scenario import load_scenario
+>>> from schemas.scenario import load_scenario
 >>> summary = run_local(load_scenario("headon2"))
 >>> summary["success"], summary["clock"]
 (True, 'in-process')
@@ -35,8 +35,8 @@ from agents.standstill import robot_seed
 from schemas.helpers import yaw_from_quaternion
 from schemas.messages import Time
 from schemas.robot import ROBOT_RADIUS
+from schemas.scenario import Scenario
 from world import outcome
-from world.scenario import Scenario
 from world.sim import Sim
 
 #: ``on_step(tick, robot, observation, command)``, called after every controller step

@@ -29,13 +29,13 @@ from typing import Any
 
 import numpy as np
 
+from schemas.geometry import segment_distances
 from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD
+from schemas.scenario import Expect, ScenarioError, parse_scenario
 from tools.mcap_read import McapLogError
 from tools.recorder import METADATA_NAME
 from tools.runlog import RunLog, load_run
 from world import outcome
-from world.lidar import segment_distances
-from world.scenario import Expect, ScenarioError, parse_scenario
 
 
 def _goal_at(series: Any, t: np.ndarray, fallback: tuple[float, float] | None) -> np.ndarray:

@@ -36,8 +36,8 @@ from pathlib import Path
 from typing import Any
 
 from agents.registry import add_set_argument
+from schemas.scenario import Scenario, ScenarioError, load_scenario
 from tools.controllers import with_controllers
-from world.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
 

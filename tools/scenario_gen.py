@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from world.scenario import ScenarioError, swap_scenario_toml
+from schemas.scenario import ScenarioError, swap_scenario_toml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -12,7 +12,7 @@ import argparse
 import json
 import sys
 
-from world.scenario import Scenario, ScenarioError, builtin_names, load_scenario
+from schemas.scenario import Scenario, ScenarioError, builtin_names, load_scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

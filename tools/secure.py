@@ -262,7 +262,7 @@ class SecureRun:
     ) -> SecureRun:
         """Generate fresh passwords and write every file for ``scenario``'s robots.
 
-        ``scenario``: a :class:`world.scenario.Scenario` (or anything with
+        ``scenario``: a :class:`schemas.scenario.Scenario` (or anything with
         ``robot_names()``), or a list of robot names. ``listen``: the router's
         endpoint(s); ``connect``: what clients dial (default: ``listen``; give it when
         the router listens on ``0.0.0.0`` or clients reach it by another name).

@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from world.scenario import ScenarioError, load_scenario
+    from schemas.scenario import ScenarioError, load_scenario
 
     tls_parts = [args.tls_ca, args.tls_cert, args.tls_key]
     if any(tls_parts) and not all(tls_parts):

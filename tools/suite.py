@@ -39,9 +39,9 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from agents.registry import add_set_argument, builtin_names
+from schemas.scenario import ScenarioError
 from tools.suite_families import FAMILIES, FamilyError, family
 from world.outcome import STILL_FOR, STILL_SPEED
-from world.scenario import ScenarioError
 
 #: Variants run by default, the default first.
 DEFAULT_VARIANTS: tuple[str, ...] = builtin_names()

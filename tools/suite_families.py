@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from agents.params import FilterParams
-from world.scenario import (
+from schemas.scenario import (
     Circle,
     Expect,
     LidarConfig,
@@ -159,7 +159,7 @@ def placement_problems(
 ) -> list[str]:
     """What makes ``scenario`` unfit for the suite (empty when it is fit).
 
-    Checks, beyond what :func:`world.scenario.parse_scenario` already does: no start
+    Checks, beyond what :func:`schemas.scenario.parse_scenario` already does: no start
     or goal inside an obstacle, every start ``start_clearance`` m and every goal
     ``goal_clearance`` m from every obstacle, starts and goals pairwise
     ``separation`` m apart (robots at their goals must not overlap or crowd).

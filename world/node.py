@@ -47,9 +47,9 @@ from schemas.helpers import clock_msg, header, point_msg, point_xy
 from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
 from schemas.peek import peek_filter, peek_twist
 from schemas.robot import ROBOT_RADIUS
+from schemas.scenario import Polygon, Scenario, ScenarioError, load_scenario
 from schemas.session import add_zenoh_arguments, config_from_args
 from world import outcome
-from world.scenario import Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
 
 #: default wall-clock timeouts (s) of the two clocks

@@ -237,7 +237,7 @@ def run_summary(
 ) -> dict[str, Any]:
     """The whole run's summary from its robots' entries (:func:`robot_summary`).
 
-    ``expect``: the scenario's :class:`world.scenario.Expect`; ``contacts``: contact
+    ``expect``: the scenario's :class:`schemas.scenario.Expect`; ``contacts``: contact
     starts, robot-robot ones counted once per pair;
     ``latency_s``: scan-to-command latencies (s); ``events``: the world's event log.
     """

@@ -28,8 +28,8 @@ import numpy as np
 import pymunk
 
 from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD, ROBOT_RADIUS
+from schemas.scenario import Scenario
 from world.lidar import SegmentGrid, apply_faults, cast_pairs, min_per_row
-from world.scenario import Scenario
 
 _ROBOT, _OBSTACLE = 1, 2
 

@@ -415,7 +415,7 @@ def robot_params(scenario_toml: str, names: list[str]) -> dict[str, Any]:
     uses them for the heat map and the input bound), never an error.
     """
     from agents.params import FilterParams, ParamError
-    from world.scenario import ScenarioError, parse_scenario
+    from schemas.scenario import ScenarioError, parse_scenario
 
     out: dict[str, Any] = {}
     scenario = None

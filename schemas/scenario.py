@@ -8,7 +8,7 @@ Every problem found while parsing is collected and raised together as one
 :class:`ScenarioError`, each line naming the key path it concerns, e.g.
 ``robots[2].start: expected [x, y, heading] of 3 numbers, got 2``.
 
-Built-in scenarios are package data in ``world/scenarios/<name>.toml``.
+Built-in scenarios are package data in ``schemas/scenarios/<name>.toml``.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from schemas.geometry import segment_distances
 from schemas.robot import ROBOT_RADIUS
-from world.lidar import segment_distances
 
 #: Robot and scenario names must match this.
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
@@ -342,7 +342,7 @@ def _stack(parts: list[np.ndarray], width: int) -> np.ndarray:
 
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios, sorted."""
-    folder = importlib.resources.files("world") / "scenarios"
+    folder = importlib.resources.files("schemas") / "scenarios"
     return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -353,7 +353,7 @@ def load_scenario(name_or_path: str) -> Scenario:
         ScenarioError: not a built-in name nor a readable file, or invalid.
     """
     if name_or_path in builtin_names():
-        res = importlib.resources.files("world") / "scenarios" / f"{name_or_path}.toml"
+        res = importlib.resources.files("schemas") / "scenarios" / f"{name_or_path}.toml"
         return parse_scenario(res.read_text(encoding="utf-8"), source=f"built-in {name_or_path}")
     path = Path(name_or_path)
     if not path.is_file():
