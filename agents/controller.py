@@ -8,7 +8,7 @@ A controller is any object with two methods (:class:`Controller`)::
 One instance drives one robot. The agent process builds it once from keyword parameters
 (a scenario's ``[filter]`` table, the robot's own ``filter`` table and ``--set k=v``),
 calls ``reset(seed=...)`` before the first step (and again when a new run starts), then
-``step`` once per observation. The in-process runner (:mod:`tools.local`) calls it the
+``step`` once per observation. The in-process runner (:mod:`tools.launch.local`) calls it the
 same way. Select a controller anywhere a variant name is accepted: a built-in name
 (``ce-cbf``), ``module.path:ClassName`` on the Python path, or a name registered in the
 ``zencbf.controllers`` entry-point group (:mod:`agents.registry`).

@@ -12,7 +12,7 @@ import pytest
 from agents import builtin, controller, registry
 from agents.controller import ControllerError, Observation
 from schemas.scenario import ScenarioError, load_scenario
-from tools import controllers as tool_controllers
+from tools.launch import controllers as tool_controllers
 from world import outcome
 
 

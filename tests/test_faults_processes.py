@@ -19,7 +19,7 @@ from schemas.helpers import pose_xy_yaw
 from schemas.messages import Clock, PoseStamped
 from schemas.session import make_config
 from tests.stack import agent_pid, spawn, start_realtime_swap4, stop
-from tools.run import free_port
+from tools.launch.run import free_port
 
 pytestmark = pytest.mark.stack
 

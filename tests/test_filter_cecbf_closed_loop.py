@@ -1,4 +1,4 @@
-"""ce-cbf in closed loop, in process (tools/local.py: the stack's loop without Zenoh).
+"""ce-cbf in closed loop, in process (tools/launch/local.py: the stack's loop without Zenoh).
 
 The runs are suite scenes where the published filter (``ce-cbf-paper``) fails and the
 default solves them (docs/filter.md): every robot at its goal, no contact, the
@@ -12,9 +12,9 @@ from collections.abc import Callable
 import pytest
 
 from agents.standstill import robot_seed
-from tools.controllers import with_controllers
-from tools.local import run_local
-from tools.suite_families import generate
+from tools.launch.controllers import with_controllers
+from tools.launch.local import run_local
+from tools.suite.families import generate
 
 
 def run(

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tools import bench_filter, verify_steps
+from tools.bench import filter as bench_filter
+from tools.bench import verify_steps
 
 DATA = Path(__file__).parent / "data"
 

@@ -1,4 +1,4 @@
-"""tools/local.py: a scenario in one process, the stack's loop without Zenoh."""
+"""tools/launch/local.py: a scenario in one process, the stack's loop without Zenoh."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import pytest
 
 from schemas.scenario import ScenarioError, load_scenario, parse_scenario
 from tests.plugins.faulty import Straight
-from tools.controllers import with_controllers
-from tools.local import run_local
+from tools.launch.controllers import with_controllers
+from tools.launch.local import run_local
 
 PLUGIN_SCENE = """
 name = "mine"

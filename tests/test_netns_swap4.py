@@ -5,7 +5,7 @@ veth pair with private addresses that exist only inside them: 10.200.0.1 (router
 world) and 10.200.0.2 (the four agents of ``swap4``). The agents reach the router only
 over that link. The run must complete (world ``--summary``: every robot reached its
 goal), once over plain TCP and once with the generated credentials and ACL
-(:class:`tools.secure.SecureRun`), which is how agents run on other hosts by hand.
+(:class:`tools.secure.config.SecureRun`), which is how agents run on other hosts by hand.
 
 Skips, saying why, where namespaces cannot be made (not root, no ``ip``, EPERM).
 The namespaces (and so the veth pair) are always deleted afterwards.
@@ -27,7 +27,7 @@ import pytest
 
 from schemas.scenario import load_scenario
 from tests.stack import logs, spawn, stop
-from tools.secure import SecureRun
+from tools.secure.config import SecureRun
 
 pytestmark = pytest.mark.stack
 

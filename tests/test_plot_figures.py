@@ -10,11 +10,11 @@ import pytest
 from mcap.writer import Writer
 from test_record_support import client, publish, running_router, settle
 
-from tools.bench_record import synthetic_run
+from tools.bench.record import synthetic_run
 from tools.cli import main as cli
-from tools.plot import FIGURES, plot_run
-from tools.recorder import Recorder
-from tools.runlog import load_run
+from tools.log.plot import FIGURES, plot_run
+from tools.log.recorder import Recorder
+from tools.log.runlog import load_run
 
 STEPS = 40
 

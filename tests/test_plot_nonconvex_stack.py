@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tools.plot import FIGURES, plot_run
-from tools.runlog import load_run
+from tools.log.plot import FIGURES, plot_run
+from tools.log.runlog import load_run
 
 pytestmark = pytest.mark.stack
 

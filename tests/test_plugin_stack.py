@@ -66,7 +66,7 @@ def test_the_suite_runs_a_plugin_beside_the_default(tmp_path, plugin_env, mode):
     out = tmp_path / "suite.json"
     args = ["--variants", f"ce-cbf,{NAME}", "--families", "swap-2:1", "--json", str(out)]
     proc = subprocess.run(
-        [sys.executable, "-m", "tools.suite", *args, *([mode] if mode else [])],
+        [sys.executable, "-m", "tools.suite.suite", *args, *([mode] if mode else [])],
         capture_output=True,
         text=True,
         timeout=600,

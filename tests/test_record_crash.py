@@ -15,7 +15,7 @@ from test_record_support import client, running_router
 
 from schemas import codec
 from schemas.keys import pose_msg
-from tools.recorder import seq_attachment
+from tools.log.recorder import seq_attachment
 
 KEY = "zencbf/tb0/pose"
 

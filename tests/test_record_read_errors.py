@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 from mcap.writer import Writer
 
-from tools.bench_record import synthetic_run
-from tools.mcap_read import EmptyLogError, LogReader, McapLogError, NotMcapError
-from tools.recorder import TF_TOPIC, LogWriter
+from tools.bench.record import synthetic_run
+from tools.log.mcap_read import EmptyLogError, LogReader, McapLogError, NotMcapError
+from tools.log.recorder import TF_TOPIC, LogWriter
 
 
 def _write_log(path: Path, steps: int = 200) -> list[tuple[str, bytes]]:

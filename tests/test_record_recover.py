@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from tools.bench_record import synthetic_run
+from tools.bench.record import synthetic_run
 from tools.cli import main as cli
-from tools.mcap_read import EmptyLogError, LogReader
-from tools.recorder import METADATA_NAME, LogWriter
-from tools.recover import recover
+from tools.log.mcap_read import EmptyLogError, LogReader
+from tools.log.recorder import METADATA_NAME, LogWriter
+from tools.log.recover import recover
 
 
 def _unfinished_log(path: Path, steps: int = 200) -> list[tuple[str, bytes]]:

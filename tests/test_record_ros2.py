@@ -12,8 +12,8 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from test_record_support import client, publish, running_router, settle
 
-from tools.bench_record import synthetic_run
-from tools.recorder import Recorder
+from tools.bench.record import synthetic_run
+from tools.log.recorder import Recorder
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 import zenoh
 
 from schemas.session import make_config
-from tools.bench_record import free_port, publish_sequenced
+from tools.bench.record import free_port, publish_sequenced
 
 
 @contextmanager

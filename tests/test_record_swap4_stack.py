@@ -13,8 +13,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from tools.mcap_read import LogReader
-from tools.recorder import STATS_METADATA_NAME
+from tools.log.mcap_read import LogReader
+from tools.log.recorder import STATS_METADATA_NAME
 
 pytestmark = pytest.mark.stack
 

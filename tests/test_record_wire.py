@@ -11,9 +11,9 @@ from test_record_support import client, publish, running_router, settle
 
 from schemas import codec
 from schemas.keys import pose_msg
-from tools.bench_record import synthetic_run
-from tools.mcap_read import LogReader
-from tools.recorder import (
+from tools.bench.record import synthetic_run
+from tools.log.mcap_read import LogReader
+from tools.log.recorder import (
     METADATA_NAME,
     STATS_METADATA_NAME,
     TF_TOPIC,
@@ -137,7 +137,7 @@ def test_unknown_keys_under_the_prefix_are_counted_not_written(router, tmp_path)
 
 
 def test_stamp_is_read_from_big_endian_cdr_too():
-    from tools.recorder import cdr_stamp_ns
+    from tools.log.recorder import cdr_stamp_ns
 
     payload = b"\x00\x00\x00\x00" + struct.pack(">iI", 7, 9) + b"\x00" * 8
     assert cdr_stamp_ns(payload) == 7_000_000_009

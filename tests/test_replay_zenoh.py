@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 from test_record_support import client, running_router, settle, wait_for
 
-from tools.bench_record import synthetic_run
-from tools.recorder import TF_TOPIC, LogWriter, seq_from_attachment
-from tools.replay import remap_key, replay
+from tools.bench.record import synthetic_run
+from tools.log.recorder import TF_TOPIC, LogWriter, seq_from_attachment
+from tools.log.replay import remap_key, replay
 
 STEP_NS = 20_000_000
 

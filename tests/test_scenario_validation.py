@@ -141,7 +141,7 @@ def test_a_robot_filter_that_is_not_a_table_is_reported_under_the_robot():
 
 
 def test_controller_parameters_are_left_for_the_controller_to_judge():
-    # The world cannot know a plug-in's parameters: tools.controllers checks them.
+    # The world cannot know a plug-in's parameters: tools.launch.controllers checks them.
     s = parse_scenario(
         scenario_text(tail="[filter]\nvariant = 'my_mod:Mine'\ngain = 2"), source="t"
     )

@@ -1,4 +1,4 @@
-"""``zencbf secure-config`` (``tools.secure_cli``): what it writes and how it refuses."""
+"""``zencbf secure-config`` (``tools.secure.cli``): what it writes and how it refuses."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 def secure_config(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "tools.secure_cli", *args],
+        [sys.executable, "-m", "tools.secure.cli", *args],
         capture_output=True,
         text=True,
         timeout=60,

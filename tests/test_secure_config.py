@@ -1,4 +1,4 @@
-"""What ``tools.secure`` writes: the ACL of a 4-robot run, file modes, passwords, configs."""
+"""What ``tools.secure.config`` writes: the ACL of a 4-robot run, file modes, passwords, configs."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 import zenoh
 
 from schemas.scenario import load_scenario
-from tools.secure import EGRESS, INGRESS, Grant, SecureRun, grants_of, username
+from tools.secure.config import EGRESS, INGRESS, Grant, SecureRun, grants_of, username
 
 P = "zencbf"
 ROBOTS = ["tb0", "tb1", "tb2", "tb3"]
@@ -149,7 +149,7 @@ def test_an_unknown_role_is_refused_with_the_known_ones(sec: SecureRun) -> None:
 
 
 def test_tls_needs_tls_endpoints(tmp_path: Path) -> None:
-    from tools.secure import TlsFiles
+    from tools.secure.config import TlsFiles
 
     tls = TlsFiles(tmp_path / "ca.pem", tmp_path / "c.pem", tmp_path / "k.pem")
     with pytest.raises(ValueError, match="tls/"):

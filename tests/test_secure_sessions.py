@@ -18,8 +18,8 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 
-from tools.run import free_port
-from tools.secure import SecureRun
+from tools.launch.run import free_port
+from tools.secure.config import SecureRun
 
 P = "zencbf"
 WAIT_S = 10.0

@@ -1,7 +1,7 @@
 """A whole run under the generated ACL, each process with its own role's config.
 
 Router, recorder, world and one agent per robot are separate OS processes started
-with ``--zenoh-config`` files from :class:`tools.secure.SecureRun`; the run must
+with ``--zenoh-config`` files from :class:`tools.secure.config.SecureRun`; the run must
 finish as it does without access control, so the ACL lets every legitimate message
 through (liveliness, matching status, observations, commands, the recording).
 """
@@ -16,8 +16,8 @@ from mcap.reader import make_reader
 
 from schemas.scenario import load_scenario
 from tests.stack import logs, spawn, stop
-from tools.run import free_port
-from tools.secure import SecureRun
+from tools.launch.run import free_port
+from tools.secure.config import SecureRun
 
 pytestmark = pytest.mark.stack
 

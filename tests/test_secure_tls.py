@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from tools.secure import SecureRun, TlsFiles
+from tools.secure.config import SecureRun, TlsFiles
 
 P = "zencbf"
 

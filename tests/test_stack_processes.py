@@ -24,7 +24,7 @@ from tests.stack import (
     stop,
     zencbf,
 )
-from tools.run import free_port
+from tools.launch.run import free_port
 
 pytestmark = pytest.mark.stack
 

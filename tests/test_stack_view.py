@@ -12,7 +12,7 @@ import time
 import pytest
 
 from tests.stack import processes_mentioning
-from tools.run import free_port
+from tools.launch.run import free_port
 
 pytestmark = pytest.mark.stack
 

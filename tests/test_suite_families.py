@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from schemas.scenario import Circle, Polygon, RobotSpec, load_scenario, parse_scenario
-from tools.suite import parse_families
-from tools.suite_families import (
+from tools.suite.families import (
     FAMILIES,
     PERTURB_HEADING,
     PERTURB_XY,
@@ -22,6 +21,7 @@ from tools.suite_families import (
     placement_problems,
     swap_radius,
 )
+from tools.suite.suite import parse_families
 
 SWAPS = [f"swap-{n}" for n in SWAP_SIZES]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tools.suite import aggregate, robot_outcome, run_metrics
+from tools.suite.suite import aggregate, robot_outcome, run_metrics
 
 
 def _robot(name="tb0", *, reached=False, t_reach=None, clearance=0.2, contacts=0, **extra):

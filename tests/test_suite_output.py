@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 import json
 
-from tools.suite import (
+from tools.suite.suite import (
     ProgressBar,
     aggregate,
     markdown_report,
@@ -165,7 +165,7 @@ def _fake_execute(failing: set[str]):
 def _main(argv):
     import argparse
 
-    from tools import suite
+    from tools.suite import suite
 
     parser = argparse.ArgumentParser()
     suite.add_arguments(parser)
@@ -173,7 +173,7 @@ def _main(argv):
 
 
 def test_command_writes_both_files_and_exits_0_when_every_run_succeeds(tmp_path, monkeypatch):
-    from tools import suite
+    from tools.suite import suite
 
     monkeypatch.setattr(suite, "execute", _fake_execute(set()))
     args = ["--families", "swap-2:2", "--variants", "ce-cbf"]
@@ -184,7 +184,7 @@ def test_command_writes_both_files_and_exits_0_when_every_run_succeeds(tmp_path,
 
 
 def test_command_exits_1_only_when_a_required_variant_fails(monkeypatch, capsys):
-    from tools import suite
+    from tools.suite import suite
 
     monkeypatch.setattr(suite, "execute", _fake_execute({"cbf-qp"}))
     args = ["--families", "swap-2:1", "--variants", "ce-cbf,cbf-qp"]

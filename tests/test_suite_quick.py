@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from tools.suite import QUICK_PLAN
+from tools.suite.suite import QUICK_PLAN
 
 pytestmark = pytest.mark.stack
 
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.stack
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("quick") / "quick.json"
     proc = subprocess.run(
-        [sys.executable, "-m", "tools.suite", "--quick", "--json", str(out)],
+        [sys.executable, "-m", "tools.suite.suite", "--quick", "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=600,
@@ -59,7 +59,7 @@ def test_the_default_filter_solves_every_run_of_the_slice(quick):
 def quick_in_process(tmp_path_factory):
     out = tmp_path_factory.mktemp("quick-local") / "quick.json"
     proc = subprocess.run(
-        [sys.executable, "-m", "tools.suite", "--quick", "--in-process", "--json", str(out)],
+        [sys.executable, "-m", "tools.suite.suite", "--quick", "--in-process", "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=600,

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.stack
 
 def _suite(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "tools.suite", *args],
+        [sys.executable, "-m", "tools.suite.suite", *args],
         capture_output=True,
         text=True,
         timeout=240,

@@ -15,7 +15,7 @@ from schemas.codec import encode
 from schemas.helpers import pose_msg
 from schemas.messages import StaticMap
 from tools.cli import main as cli
-from tools.recorder import LogWriter
+from tools.log.recorder import LogWriter
 
 
 def _log(path: Path) -> Path:

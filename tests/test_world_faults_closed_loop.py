@@ -1,4 +1,4 @@
-"""The filter in closed loop with a faulty LiDAR, in process (tools/local.py).
+"""The filter in closed loop with a faulty LiDAR, in process (tools/launch/local.py).
 
 The Robotarium model's range noise and dropout leave swap4 and nonconvex safe and
 successful. Its outliers (1.4 % of rays at a uniformly random range: about five phantom
@@ -13,11 +13,11 @@ from __future__ import annotations
 import pytest
 
 from schemas.scenario import Scenario, load_scenario
-from tools.local import run_local
+from tools.launch.local import run_local
 
 
 def closed_loop(scenario: Scenario) -> dict[str, object]:
-    """Run ``scenario`` in process (:func:`tools.local.run_local`, each robot seeded by its
+    """Run ``scenario`` in process (:func:`tools.launch.local.run_local`, each robot seeded by its
     name as in its agent process) until every goal is reached or time is up."""
     return run_local(scenario)
 

@@ -14,22 +14,31 @@ import sys
 
 #: name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "run": ("tools.run", "run a scenario through router, world and one agent process per robot"),
-    "router": ("tools.router", "run a Zenoh router (every other process connects to it)"),
+    "run": (
+        "tools.launch.run",
+        "run a scenario through router, world and one agent process per robot",
+    ),
+    "router": ("tools.launch.router", "run a Zenoh router (every other process connects to it)"),
     "world": ("world.node", "run the world process: physics, LiDAR, clock"),
-    "agent": ("agents.node", "run one robot's filter as its own process"),
-    "scenarios": ("tools.scenarios", "list the built-in scenarios"),
-    "scenario": ("tools.scenario_gen", "print a generated scenario (e.g. a circle swap) as TOML"),
-    "verify-steps": ("tools.verify_steps", "replay a reference step-vector file open loop"),
-    "suite": ("tools.suite", "deadlock benchmark suite: scenario families x filter variants"),
-    "bench": ("tools.bench", "benchmarks: filter step, world step, codec, recorder"),
-    "record": ("tools.record", "record every message on the network into an MCAP file"),
-    "recover": ("tools.recover", "rewrite the readable part of a broken MCAP into a complete one"),
-    "replay": ("tools.replay", "republish an MCAP log over Zenoh at recorded timing"),
-    "report": ("tools.report", "per-robot summary of a run, from its MCAP log alone"),
-    "plot": ("tools.plot", "paper-style figures (PNG) from an MCAP log"),
-    "view": ("tools.view", "browser viewer (viser) for a live run or a log"),
-    "secure-config": ("tools.secure_cli", "write per-run logins, router ACL and Zenoh configs"),
+    "agent": ("agents.node", "run one robot's controller as its own process"),
+    "scenarios": ("tools.launch.scenarios", "list the built-in scenarios"),
+    "scenario": (
+        "tools.launch.scenario_gen",
+        "print a generated scenario (e.g. a circle swap) as TOML",
+    ),
+    "verify-steps": ("tools.bench.verify_steps", "replay a reference step-vector file open loop"),
+    "suite": ("tools.suite.suite", "deadlock suite: scenario families x controllers"),
+    "bench": ("tools.bench.command", "benchmarks: filter step, world step, codec, recorder"),
+    "record": ("tools.log.record", "record every message on the network into an MCAP file"),
+    "recover": (
+        "tools.log.recover",
+        "rewrite the readable part of a broken MCAP into a complete one",
+    ),
+    "replay": ("tools.log.replay", "republish an MCAP log over Zenoh at recorded timing"),
+    "report": ("tools.log.report", "per-robot summary of a run, from its MCAP log alone"),
+    "plot": ("tools.log.plot", "paper-style figures (PNG) from an MCAP log"),
+    "view": ("tools.viewer.view", "browser viewer (viser) for a live run or a log"),
+    "secure-config": ("tools.secure.cli", "write per-run logins, router ACL and Zenoh configs"),
 }
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from tools.mcap_read import LogReader
+from tools.log.mcap_read import LogReader
 from tools.viewer.model import RunState
 
 #: message types the viewer decodes (the rest of a log is skipped unread)
@@ -35,12 +35,12 @@ class LoadedLog:
 def load_log(path: str | os.PathLike[str]) -> LoadedLog:
     """Read every viewed message of the log at ``path`` (a truncated file is fine).
 
-    Raises :class:`tools.mcap_read.McapLogError` for a file that is not MCAP, and
+    Raises :class:`tools.log.mcap_read.McapLogError` for a file that is not MCAP, and
     ValueError (saying what the file holds) when it has no zencbf pose at all.
     """
     from schemas import codec
     from schemas.keys import parse_key
-    from tools.recorder import recorded_prefix
+    from tools.log.recorder import recorded_prefix
 
     reader = LogReader(path)
     state = RunState()

@@ -17,7 +17,7 @@ import statistics
 import sys
 
 from schemas.scenario import ScenarioError, load_scenario, parse_scenario, swap_scenario_toml
-from tools.run import RunConfig, run_scenario
+from tools.launch.run import RunConfig, run_scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -3,7 +3,7 @@ or in process.
 
 Runs every (variant, family, seed) of the plan as one ``zencbf run`` (router, world,
 one agent process per robot; lockstep clock), or with ``--in-process`` as one
-:func:`tools.local.run_local` (same physics, LiDAR and controllers, no Zenoh, several
+:func:`tools.launch.local.run_local` (same physics, LiDAR and controllers, no Zenoh, several
 times faster). A variant is any controller name (:mod:`agents.registry`): a built-in,
 ``module.path:ClassName`` or an entry point. Reports per variant and family: success
 rate, contacts, minimum clearance, mean time to goal of the robots that reached it,
@@ -14,7 +14,7 @@ moving and circulating when the time budget ended).
 
 Output: a markdown table (``--md``), JSON with every run's summary (``--json``), and
 a progress bar on stderr (runs done / total, ETA). Families: see
-:mod:`tools.suite_families` and docs/suite.md. ``--quick`` is the CI slice
+:mod:`tools.suite.families` and docs/suite.md. ``--quick`` is the CI slice
 (``swap-8`` x 3 seeds, one random trap, the paper's trap; ``ce-cbf`` only).
 
 Exit status: 0 when every run of the required variants (``--require``, default:
@@ -40,7 +40,7 @@ from typing import Any, TextIO
 
 from agents.registry import add_set_argument, builtin_names
 from schemas.scenario import ScenarioError
-from tools.suite_families import FAMILIES, FamilyError, family
+from tools.suite.families import FAMILIES, FamilyError, family
 from world.outcome import STILL_FOR, STILL_SPEED
 
 #: Variants run by default, the default first.
@@ -406,7 +406,7 @@ def execute(
 
     ``sets``: controller parameters for every robot (``--set``).
     """
-    from tools.controllers import with_controllers
+    from tools.launch.controllers import with_controllers
 
     t0 = time.monotonic()
     scenario = family(spec.family).generate(spec.seed)
@@ -417,12 +417,12 @@ def execute(
         code, summary = 2, None
     else:
         if in_process:
-            from tools.local import run_local
+            from tools.launch.local import run_local
 
             summary = run_local(scenario)
             code = 0 if summary["expect_ok"] else 1
         else:
-            from tools.run import RunConfig, run_scenario
+            from tools.launch.run import RunConfig, run_scenario
 
             code, summary = run_scenario(
                 RunConfig(scenario=scenario, progress=False, record=None, prefix="suite")
@@ -557,7 +557,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--in-process",
         action="store_true",
-        help="run each scene in this process (tools/local.py: same physics, LiDAR and "
+        help="run each scene in this process (tools/launch/local.py: same physics, LiDAR and "
         "controllers, no Zenoh) instead of through the stack",
     )
     add_set_argument(parser, scope="every robot of every variant")

@@ -333,7 +333,7 @@ class LogReader:
     def messages(self, *, topics: Collection[str] | None = None) -> Iterator[LogMessage]:
         """Every readable message as a :class:`LogMessage`, in file order.
 
-        File order is receive order for logs written by ``tools.recorder``. ``topics``
+        File order is receive order for logs written by ``tools.log.recorder``. ``topics``
         restricts the output to those channel topics (Zenoh keys).
         """
         for channel, msg in self.raw_messages(topics=topics):

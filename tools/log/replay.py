@@ -24,8 +24,8 @@ from typing import Any
 import zenoh
 
 from schemas.session import DEFAULT_ENDPOINT, config_from_args
-from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import recorded_prefix, seq_attachment
+from tools.log.mcap_read import LogReader, McapLogError
+from tools.log.recorder import recorded_prefix, seq_attachment
 
 
 @dataclass
@@ -70,7 +70,7 @@ def replay(
     ``prefix``: publish under this prefix instead of the recorded one. ``source_prefix``:
     the recorded prefix (default: the one in the log's metadata, else the first segment of
     the first key). ``stop``: set it to end early. ``on_publish(key, payload)`` is called
-    after each sample. Raises :class:`tools.mcap_read.McapLogError` for an unreadable file.
+    after each sample. Raises :class:`tools.log.mcap_read.McapLogError` for an unreadable file.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 (use inf for no waiting), got {speed}")

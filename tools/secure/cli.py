@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from schemas.keys import DEFAULT_PREFIX
-from tools.secure import SecureRun, TlsFiles
+from tools.secure.config import SecureRun, TlsFiles
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -37,7 +37,7 @@ from typing import Any
 
 from agents.registry import add_set_argument
 from schemas.scenario import Scenario, ScenarioError, load_scenario
-from tools.controllers import with_controllers
+from tools.launch.controllers import with_controllers
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
 
@@ -105,7 +105,7 @@ class Launcher:
         self.viewer_url_file = workdir / "viewer.url"
         self.secure = None
         if cfg.secure:
-            from tools.secure import SecureRun
+            from tools.secure.config import SecureRun
 
             # Per-run logins and an ACL from the scenario; deleted with the run's directory.
             self.secure = SecureRun.create(

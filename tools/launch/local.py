@@ -144,7 +144,7 @@ def run_local(
 
     Args:
         scenario: what to run; each robot's controller and parameters come from its
-            filter table (use :func:`tools.controllers.with_controllers` to override).
+            filter table (use :func:`tools.launch.controllers.with_controllers` to override).
         controllers: robot -> controller to use instead (its name in the summary is the
             table's ``variant``).
         seeds: robot -> seed for ``reset(seed=...)``; default

@@ -32,9 +32,9 @@ import numpy as np
 from schemas.geometry import segment_distances
 from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD
 from schemas.scenario import Expect, ScenarioError, parse_scenario
-from tools.mcap_read import McapLogError
-from tools.recorder import METADATA_NAME
-from tools.runlog import RunLog, load_run
+from tools.log.mcap_read import McapLogError
+from tools.log.recorder import METADATA_NAME
+from tools.log.runlog import RunLog, load_run
 from world import outcome
 
 
@@ -245,7 +245,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from tools.run import format_table
+    from tools.launch.run import format_table
 
     try:
         summary = summarize(load_run(args.log))

@@ -1,9 +1,9 @@
 """A recorded run as per-robot time series: :class:`RunLog` and :func:`load_run`.
 
 Reads an MCAP log of ``zencbf run`` or ``zencbf record`` (through
-:mod:`tools.mcap_read`, so a file without summary reads too) and decodes the poses,
+:mod:`tools.log.mcap_read`, so a file without summary reads too) and decodes the poses,
 scans, filter records, goals, map and events into time-sorted arrays. The report
-(:mod:`tools.report`) and the figures (:mod:`tools.plot`) both read runs through it.
+(:mod:`tools.log.report`) and the figures (:mod:`tools.log.plot`) both read runs through it.
 
 Time is simulation time (the messages' header stamps) in seconds; messages that do not
 decode are counted (``RunLog.undecodable``), not fatal.
@@ -23,8 +23,8 @@ import numpy as np
 from schemas import codec
 from schemas.helpers import yaw_of
 from schemas.keys import parse_key
-from tools.mcap_read import LogReader
-from tools.recorder import METADATA_NAME, recorded_prefix
+from tools.log.mcap_read import LogReader
+from tools.log.recorder import METADATA_NAME, recorded_prefix
 from world.outcome import FAULT_STATUSES
 
 POSE = "geometry_msgs/msg/PoseStamped"
@@ -116,7 +116,7 @@ def _speed_limit(metadata: dict[str, dict[str, str]], static_map: Any | None) ->
 def load_run(path: str | os.PathLike[str]) -> RunLog:
     """Decode the poses, scans, filter records, goals, map and events of a log.
 
-    Raises :class:`tools.mcap_read.McapLogError` if the file is unreadable, and
+    Raises :class:`tools.log.mcap_read.McapLogError` if the file is unreadable, and
     ValueError if it holds no zencbf messages at all (a foreign MCAP).
     """
 

@@ -21,7 +21,7 @@ import numpy as np
 from agents.filter import SafetyFilter
 from agents.params import VARIANTS, FilterParams
 from agents.qp import BACKENDS
-from tools.verify_steps import StepFile, StepFileError, load_step_file
+from tools.bench.verify_steps import StepFile, StepFileError, load_step_file
 
 
 def time_steps(

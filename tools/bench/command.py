@@ -11,14 +11,14 @@ import importlib
 
 #: benchmark name -> (module, help)
 BENCHMARKS: dict[str, tuple[str, str]] = {
-    "filter": ("tools.bench_filter", "wall time of one full filter step over a step-vector file"),
-    "world": ("tools.bench_world", "wall time of one world step (physics + LiDAR) for N robots"),
-    "codec": ("tools.bench_codec", "encode/decode time of the wire messages"),
-    "record": ("tools.bench_record", "recorder throughput in messages per second"),
-    "run": ("tools.bench_run", "wall time and latency of a whole distributed run"),
-    "view": ("tools.bench_view", "viewer update cost for N robots"),
-    "scale": ("tools.bench_scale", "real-time factor, latency, CPU, memory per robot, N = 4..128"),
-    "all": ("tools.bench_all", "every headline number in one table"),
+    "filter": ("tools.bench.filter", "wall time of one full filter step over a step-vector file"),
+    "world": ("tools.bench.world", "wall time of one world step (physics + LiDAR) for N robots"),
+    "codec": ("tools.bench.codec", "encode/decode time of the wire messages"),
+    "record": ("tools.bench.record", "recorder throughput in messages per second"),
+    "run": ("tools.bench.run", "wall time and latency of a whole distributed run"),
+    "view": ("tools.bench.view", "viewer update cost for N robots"),
+    "scale": ("tools.bench.scale", "real-time factor, latency, CPU, memory per robot, N = 4..128"),
+    "all": ("tools.bench.headline", "every headline number in one table"),
 }
 
 

@@ -12,7 +12,7 @@ Written into DIR:
   limit u_m when the log knows it (run metadata or the scenario file).
 
 Time is simulation time (the messages' header stamps) in seconds. Everything is read from
-the log alone, through :mod:`tools.runlog`; messages that do not decode are counted and
+the log alone, through :mod:`tools.log.runlog`; messages that do not decode are counted and
 reported, not fatal.
 """
 
@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from tools.mcap_read import McapLogError
-from tools.runlog import RunLog, load_run
+from tools.log.mcap_read import McapLogError
+from tools.log.runlog import RunLog, load_run
 
 FIGURES = ("trajectories.png", "k_cir.png", "closest_return.png", "speed.png")
 

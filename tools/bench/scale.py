@@ -28,8 +28,8 @@ from pathlib import Path
 from typing import Any
 
 from schemas.scenario import ScenarioError, parse_scenario, swap_scenario_toml
-from tools.bench_run import swap_radius
-from tools.run import RunConfig, run_scenario
+from tools.bench.run import swap_radius
+from tools.launch.run import RunConfig, run_scenario
 
 DEFAULT_ROBOTS = "4,8,16,32,64,128"
 _TICK = os.sysconf("SC_CLK_TCK")
@@ -196,7 +196,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from tools.suite import machine
+    from tools.suite.suite import machine
 
     try:
         counts = [int(x) for x in args.robots.split(",") if x.strip()]

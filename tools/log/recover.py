@@ -1,7 +1,7 @@
 """``zencbf recover BROKEN.mcap -o FIXED.mcap``: rewrite what is readable into a complete file.
 
 A recorder that was killed leaves a file without index or summary, possibly with a torn
-last chunk. This command reads it record by record (see :mod:`tools.mcap_read`) and writes
+last chunk. This command reads it record by record (see :mod:`tools.log.mcap_read`) and writes
 every readable schema, channel, message, metadata record and attachment, unchanged and in
 the same order, into a new file with chunk and message indexes, statistics and summary, so
 seeking readers (``mcap info``, Foxglove, rosbags) open it.
@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
-from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import DEFAULT_CHUNK_SIZE
+from tools.log.mcap_read import LogReader, McapLogError
+from tools.log.recorder import DEFAULT_CHUNK_SIZE
 
 
 @dataclass
@@ -42,7 +42,7 @@ def recover(
 ) -> RecoverResult:
     """Copy every readable record of ``src`` into a new, complete, indexed MCAP ``dst``.
 
-    Raises :class:`tools.mcap_read.McapLogError` if ``src`` is not MCAP or is empty, and
+    Raises :class:`tools.log.mcap_read.McapLogError` if ``src`` is not MCAP or is empty, and
     ValueError if ``dst`` is ``src``.
     """
     if os.path.exists(dst) and os.path.samefile(src, dst):

@@ -78,7 +78,7 @@ def _wait(stop: threading.Event, viewer: Any, server: Any) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from tools.mcap_read import McapLogError
+    from tools.log.mcap_read import McapLogError
     from tools.viewer.app import Viewer
 
     if args.rate <= 0 or args.speed <= 0:

@@ -3,7 +3,7 @@
 Two measurements on synthetic scan + pose traffic (360-ray scans and poses in equal
 numbers, real CDR from :mod:`schemas.codec`):
 
-* ``writer``: :class:`tools.recorder.LogWriter` alone (stamp extraction, accounting,
+* ``writer``: :class:`tools.log.recorder.LogWriter` alone (stamp extraction, accounting,
   derived /tf, chunking, zstd, periodic flushes), fed from a list in memory;
 * ``zenoh``: the whole path, a publisher session -> a router -> :class:`Recorder`'s
   subscriber callback -> queue -> writer thread, all on loopback in this process.
@@ -38,7 +38,7 @@ from schemas.keys import (
 )
 from schemas.messages import FilterRecord, StaticMap
 from schemas.session import make_config
-from tools.recorder import LogWriter, Recorder, seq_attachment
+from tools.log.recorder import LogWriter, Recorder, seq_attachment
 
 TARGET_RATE = 20_000
 

@@ -21,7 +21,7 @@ from schemas import keys
 from schemas.codec import DecodeError, decode
 from schemas.messages import WorldEvent
 from schemas.session import add_zenoh_arguments, config_from_args
-from tools.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
+from tools.log.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

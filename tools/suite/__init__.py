@@ -1,0 +1,9 @@
+"""The deadlock suite.
+
+Modules, one job each:
+
+* :mod:`tools.suite.families`: scenario families, deterministic generators
+  ``seed -> scenario`` with placement checks.
+* :mod:`tools.suite.suite`: ``zencbf suite``: families x controllers through the stack or
+  in process; the table, the JSON, the progress bar.
+"""
