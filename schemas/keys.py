@@ -103,6 +103,12 @@ def agent_token_key(prefix: str, robot: str) -> str:
     return f"{prefix}/{robot}/{AGENT_TOKEN}"
 
 
+def recorder_token_key(prefix: str) -> str:
+    """The liveliness key a recorder holds once it records ``<prefix>/**`` (a verbatim
+    ``@`` chunk: no robot name can take it, and ``<prefix>/**`` does not match it)."""
+    return f"{prefix}/@recorder"
+
+
 def world_key(prefix: str, topic: str) -> str:
     """``<prefix>/world/<topic>`` for one of ``WORLD_TOPICS``."""
     if topic not in WORLD_TOPICS:

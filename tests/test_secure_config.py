@@ -56,8 +56,8 @@ def test_world_acl_lists_every_robots_observations_and_commands(sec: SecureRun) 
         | g(INGRESS, "declare_subscriber", f"{P}/*/cmd_vel", f"{P}/*/goal", f"{P}/*/filter")
         | g(EGRESS, "put", *inputs)
         | g(EGRESS, "declare_subscriber", f"{P}/**")
-        | g(INGRESS, "declare_liveliness_subscriber", f"{P}/*/agent")
-        | g(EGRESS, "liveliness_token", *[f"{P}/{r}/agent" for r in ROBOTS])
+        | g(INGRESS, "declare_liveliness_subscriber", f"{P}/*/agent", f"{P}/@recorder")
+        | g(EGRESS, "liveliness_token", *[f"{P}/{r}/agent" for r in ROBOTS], f"{P}/@recorder")
     )
     assert grants_of(sec.acl())["world"] == expected
 
@@ -65,7 +65,7 @@ def test_world_acl_lists_every_robots_observations_and_commands(sec: SecureRun) 
 def test_recorder_viewer_and_monitor_only_read_except_viewer_goals(sec: SecureRun) -> None:
     grants = grants_of(sec.acl())
     reads = g(INGRESS, "declare_subscriber", f"{P}/**") | g(EGRESS, "put", f"{P}/**")
-    assert grants["recorder"] == reads
+    assert grants["recorder"] == reads | g(INGRESS, "liveliness_token", f"{P}/@recorder")
     goals = [f"{P}/{r}/goal" for r in ROBOTS]
     assert grants["viewer"] == reads | g(INGRESS, "put", *goals) | g(
         EGRESS, "declare_subscriber", f"{P}/*/goal", *goals

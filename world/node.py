@@ -100,6 +100,7 @@ class WorldOptions:
     clock: str = "lockstep"
     timeout: float | None = None
     wait_agents: float = 30.0
+    await_recorder: bool = False
     stop_at_goal: bool = True
     progress: Callable[[float, int, int], None] | None = None
     extra: dict = field(default_factory=dict)
@@ -154,6 +155,11 @@ class WorldNode:
         self._liveliness = session.liveliness().declare_subscriber(
             keys.agent_token_key(prefix, "*"), self._on_liveliness, history=True
         )
+        self.recorder_live = threading.Event()
+        if self.opt.await_recorder:
+            self._recorder_sub = session.liveliness().declare_subscriber(
+                keys.recorder_token_key(prefix), self._on_recorder, history=True
+            )
         self._cmds = np.zeros((len(self.names), 2))
         self._event_log: list[dict] = []
         self._warned: set[str] = set()
@@ -186,6 +192,11 @@ class WorldNode:
         robot = str(sample.key_expr).split("/")[-2]
         tag = "alive" if sample.kind == zenoh.SampleKind.PUT else "lost"
         self.inbox.put(Received(tag, str(sample.key_expr), robot.encode(), None))
+        self._wake()
+
+    def _on_recorder(self, sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.PUT:
+            self.recorder_live.set()
         self._wake()
 
     def _wake(self) -> None:
@@ -355,14 +366,21 @@ class WorldNode:
     # ---- the loops ------------------------------------------------------------------
 
     def wait_for_agents(self) -> None:
-        """Before tick 0: wait until every robot's agent is ready (or ``wait_agents`` s)."""
+        """Before tick 0: wait until every robot's agent is ready, and the recorder when
+        ``await_recorder`` (or ``wait_agents`` s)."""
         deadline = time.monotonic() + self.opt.wait_agents
         last_static = -math.inf
-        while not self.stop.is_set() and not all(self.ready(n) for n in self.names):
+        recorder = self.recorder_live if self.opt.await_recorder else None
+        while not self.stop.is_set() and not (
+            all(self.ready(n) for n in self.names) and (recorder is None or recorder.is_set())
+        ):
             now = time.monotonic()
             if now >= deadline:
                 missing = [n for n in self.names if not self.ready(n)]
-                print(f"world: starting without agents for {missing}", file=sys.stderr)
+                if missing:
+                    print(f"world: starting without agents for {missing}", file=sys.stderr)
+                if recorder is not None and not recorder.is_set():
+                    print("world: starting without the recorder", file=sys.stderr)
                 return
             if now - last_static > 0.5:
                 self.publish_static()
@@ -568,6 +586,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="wall seconds to wait for every agent before tick 0 (default 30; 0: don't)",
     )
     parser.add_argument(
+        "--await-recorder",
+        action="store_true",
+        help="before tick 0, wait (like --wait-agents) for a recorder of this prefix",
+    )
+    parser.add_argument(
         "--run-to-end",
         action="store_true",
         help="keep going for the whole duration even when every robot is at its goal",
@@ -591,6 +614,7 @@ def main(args: argparse.Namespace) -> int:
         clock=args.clock,
         timeout=args.timeout,
         wait_agents=args.wait_agents,
+        await_recorder=args.await_recorder,
         stop_at_goal=not args.run_to_end,
     )
     with zenoh.open(config_from_args(args)) as session:

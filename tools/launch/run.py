@@ -174,6 +174,8 @@ class Launcher:
             self.start(f"agent {r.name}", [*args, *extra])
         world_args = ["world", str(self.scenario_file), "--summary", str(self.summary_file)]
         world_args += ["--clock", "realtime" if cfg.realtime else "lockstep"]
+        if cfg.record is not None:
+            world_args.append("--await-recorder")  # the log holds the run from tick 0
         if cfg.timeout is not None:
             world_args += ["--timeout", str(cfg.timeout)]
         return self.start("world", [*world_args, *conn("world"), *cfg.extra_world_args])

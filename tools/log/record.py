@@ -101,6 +101,8 @@ def main(args: argparse.Namespace) -> int:
             derive_tf=not args.no_tf,
         ) as rec,
     ):
+        # Declared after the subscriber: a world that waits for it misses none of the run.
+        session.liveliness().declare_token(keys.recorder_token_key(args.prefix))
         print(f"recording {args.prefix}/** into {args.output} (Ctrl-C to stop)", flush=True)
         if args.until_run_finished:
             _stop_when_finished(session, args.prefix, stop)

@@ -128,11 +128,20 @@ def role_grants(
             | grants(EGRESS, PUT, per_robot(("cmd_vel", "goal", "filter")))
             # the world publishes to everyone's subscriptions (agents, recorder, viewer)
             | grants(EGRESS, DECLARE_SUBSCRIBER, [everything])
-            | grants(INGRESS, DECLARE_LIVELINESS_SUBSCRIBER, [keys.agent_token_key(p, "*")])
-            | grants(EGRESS, LIVELINESS_TOKEN, [keys.agent_token_key(p, r) for r in robots])
+            | grants(
+                INGRESS,
+                DECLARE_LIVELINESS_SUBSCRIBER,
+                [keys.agent_token_key(p, "*"), keys.recorder_token_key(p)],
+            )
+            | grants(
+                EGRESS,
+                LIVELINESS_TOKEN,
+                [*(keys.agent_token_key(p, r) for r in robots), keys.recorder_token_key(p)],
+            )
         ),
         "recorder": grants(INGRESS, DECLARE_SUBSCRIBER, [everything])
-        | grants(EGRESS, PUT, [everything]),
+        | grants(EGRESS, PUT, [everything])
+        | grants(INGRESS, LIVELINESS_TOKEN, [keys.recorder_token_key(p)]),
         "viewer": (
             grants(INGRESS, DECLARE_SUBSCRIBER, [everything])
             | grants(EGRESS, PUT, [everything])
