@@ -187,3 +187,28 @@ def peek_twist(data: bytes) -> tuple[int, int, float, float]:
     """
     sec, nsec, (v, _, _, _, _, w) = _peek_fixed(data, TWIST, _TWIST_FIELDS)
     return sec, nsec, v, w
+
+
+def peek_pose_raw(data: bytes) -> tuple[int, int, tuple[float, ...]]:
+    """``(sec, nanosec, (x, y, z m, qx, qy, qz, qw))`` of a CDR ``PoseStamped``, the
+    quaternion as sent (for checking it is one; :func:`peek_pose` gives the yaw).
+
+    Raises:
+        DecodeError: where the full decoder would.
+    """
+    return _peek_fixed(data, POSE, _POSE_FIELDS)
+
+
+def peek_frame_id(data: bytes) -> str:
+    """``header.frame_id`` of a CDR message that starts with a ``std_msgs/Header``.
+
+    Raises:
+        DecodeError: not little-endian CDR, or the frame_id does not fit or is not UTF-8.
+    """
+    if data[:2] != _CDR_LE:
+        raise DecodeError("std_msgs/msg/Header", "", 0, "not a little-endian CDR payload")
+    try:
+        end = _header_end(data)
+        return bytes(data[16 : max(16, end - 1)]).decode("utf-8")
+    except (struct.error, IndexError, UnicodeDecodeError) as exc:
+        raise DecodeError("std_msgs/msg/Header", "", len(data), str(exc)) from None

@@ -25,10 +25,13 @@ from typing import Any
 
 import numpy as np
 
+from schemas.validate import Bounds
 from world.lidar import segment_distances
 
 #: Radius of every robot body (m).
 ROBOT_RADIUS = 0.1
+#: How far (m) beyond its obstacles, starts and goals a scenario's goals may be set.
+GOAL_MARGIN = 1.0
 #: Robot and scenario names must match this.
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
 #: Names no robot may take (the world process publishes under it).
@@ -280,6 +283,18 @@ class Scenario:
     def circles(self) -> np.ndarray:
         """All static discs ``[cx, cy, r]`` (m), shape (C, 3)."""
         return _stack([o.circles() for o in self.obstacles], 3)
+
+    def bounds(self, margin: float = GOAL_MARGIN) -> Bounds:
+        """The box (m) around every obstacle, start and goal, grown by ``margin`` m:
+        where a goal may be set (a goal outside it is refused as absurd)."""
+        c = self.circles()
+        pts = [
+            self.segments().reshape(-1, 2),
+            c[:, :2] - c[:, 2:3],
+            c[:, :2] + c[:, 2:3],
+            np.array([r.start[:2] for r in self.robots] + [r.goal for r in self.robots]),
+        ]
+        return Bounds.around(np.vstack(pts), margin)
 
     def with_overrides(
         self,
