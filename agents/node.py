@@ -39,11 +39,11 @@ import zenoh
 from agents.filter import SafetyFilter, StepRecord
 from agents.params import FilterParams, ParamError
 from agents.standstill import robot_seed
-from schemas import keys
+from schemas import keys, validate
 from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import FilterRecordEncoder
-from schemas.helpers import point_xy
+from schemas.helpers import point_xy, yaw_from_quaternion
 from schemas.messages import (
     FilterRecord,
     Header,
@@ -53,13 +53,17 @@ from schemas.messages import (
     TwistStamped,
     Vector3,
 )
-from schemas.peek import peek_pose, peek_scan
+from schemas.peek import peek_frame_id, peek_pose_raw, peek_scan
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
 SCAN_SLACK_NS = 1_000_000_000
 #: recent poses kept (by stamp) to find where a delayed scan was taken
 POSE_HISTORY = 256
+#: while a world is served, a pose this far (ns) ahead of the newest is refused as absurd
+POSE_AHEAD_NS = 5_000_000_000
+#: a goal may be stamped this much after / before the newest pose (ns)
+GOAL_STAMP_WINDOW = {"ahead_ns": 1_000_000_000, "behind_ns": 10_000_000_000}
 
 
 def filter_record_msg(robot: str, stamp: Time, seq: int, rec: StepRecord) -> FilterRecord:
@@ -106,8 +110,11 @@ class AgentNode:
         input_wait: float = 0.5,
         scan_delay: float = 0.0,
         stop: threading.Event | None = None,
+        bounds: validate.Bounds = validate.EVERYWHERE,
     ) -> None:
         keys.validate_robot_name(robot)
+        self.rays, self.bounds = rays, bounds  # what a scan must have, where a goal may be
+        self._pose_ns: int | None = None  # stamp of the newest pose taken
         self.robot = robot
         self.prefix = prefix
         self.filter = SafetyFilter(params, rays=rays, max_range=max_range, seed=robot_seed(robot))
@@ -145,11 +152,32 @@ class AgentNode:
         # Declared last: once the world sees the token, the subscriptions above exist.
         self._token = session.liveliness().declare_token(keys.agent_token_key(prefix, robot))
 
-    def _drop(self, kind: str, exc: Exception) -> None:
+    def _drop(self, kind: str, what: str, once: str) -> None:
+        """Count a dropped ``kind`` input; print ``what`` the first time for ``once``."""
         self.dropped[kind] = self.dropped.get(kind, 0) + 1
-        if kind not in self._warned:
-            self._warned.add(kind)
-            print(f"agent {self.robot}: dropped a malformed {kind}: {exc}", file=sys.stderr)
+        if once not in self._warned:
+            self._warned.add(once)
+            print(
+                f"agent {self.robot}: dropped a {what} (further ones are counted)", file=sys.stderr
+            )
+
+    def _untimely(self, t_ns: int, *, ahead_ns: int, behind_ns: int) -> str | None:
+        """Why a stamp does not fit the run being served, or None.
+
+        While a world is served (a pose taken in the last ``world_timeout`` s), a stamp
+        more than ``ahead_ns`` after or ``behind_ns`` before the newest pose is refused
+        (``behind_ns`` < 0: it must be that much after). Once the world has been quiet that
+        long any stamp is taken: a new or resumed world may start anywhere.
+        """
+        if self._pose_ns is None or time.monotonic() - self._last_pose_wall > self.world_timeout:
+            return None
+        if -behind_ns <= t_ns - self._pose_ns <= ahead_ns:
+            return None
+        return (
+            f"header.stamp {t_ns * 1e-9:.9f} s does not fit the newest pose's "
+            f"{self._pose_ns * 1e-9:.9f} s (at most {ahead_ns * 1e-9:g} s after, "
+            f"{behind_ns * 1e-9:g} s before)"
+        )
 
     def _say_once(self, kind: str, message: str) -> None:
         if kind not in self._warned:
@@ -163,6 +191,12 @@ class AgentNode:
                 # Read in place: the stamp, the period and the ranges are all the agent uses.
                 sec, nsec, scan_time, ranges = peek_scan(payload)
                 t_ns = sec * 1_000_000_000 + nsec
+                bad = validate.scan(
+                    peek_frame_id(payload), self.robot, ranges, self.rays, scan_time
+                ) or self._untimely(t_ns, ahead_ns=SCAN_SLACK_NS, behind_ns=SCAN_SLACK_NS)
+                if bad is not None:
+                    self._drop(tag, f"{tag}: {bad}", tag)
+                    return
                 self._check_clock(t_ns, slack_ns=SCAN_SLACK_NS)
                 if self._scan_ns is None or t_ns > self._scan_ns:
                     self._scan, self._scan_ns = ranges, t_ns
@@ -170,12 +204,25 @@ class AgentNode:
                     if scan_time > 0 and math.isfinite(scan_time):
                         self._scan_period_ns = int(round(scan_time * 1e9))
             elif tag == "goal":
-                xy = point_xy(decode(PointStamped, payload))
-                if all(math.isfinite(c) for c in xy):
-                    self.goal = xy
+                msg = decode(PointStamped, payload)
+                bad = validate.goal(msg.header.frame_id, *point_xy(msg), self.bounds)
+                bad = bad or self._untimely(_ns(msg.header.stamp), **GOAL_STAMP_WINDOW)
+                if bad is not None:
+                    self._drop(tag, f"{tag}: {bad}", tag)
+                    return
+                self.goal = point_xy(msg)
             elif tag == "pose":
-                sec, nsec, x, y, yaw = peek_pose(payload)
-                self._check_clock(sec * 1_000_000_000 + nsec, slack_ns=0)
+                sec, nsec, (x, y, z, *q) = peek_pose_raw(payload)
+                t_ns = sec * 1_000_000_000 + nsec
+                bad = validate.pose(peek_frame_id(payload), x, y, z, tuple(q)) or self._untimely(
+                    t_ns, ahead_ns=POSE_AHEAD_NS, behind_ns=-1
+                )
+                if bad is not None:
+                    self._drop(tag, f"{tag}: {bad}", tag)
+                    return
+                self._check_clock(t_ns, slack_ns=0)
+                self._pose_ns = t_ns
+                yaw = yaw_from_quaternion(*q)
                 self._pose_msg = (Time(sec, nsec), (x, y, yaw))  # only the newest is answered
                 self._pose_since = time.monotonic()
                 self._last_pose_wall = self._pose_since
@@ -183,7 +230,7 @@ class AgentNode:
                     self._world_missing = False
                     print(f"agent {self.robot}: world is back", file=sys.stderr)
         except DecodeError as exc:
-            self._drop(tag, exc)
+            self._drop(tag, f"malformed {tag}: {exc}", f"{tag}-malformed")
             return
         self._try_answer()
 
@@ -361,6 +408,15 @@ def params_from_args(args: argparse.Namespace) -> tuple[FilterParams, int, float
     )
 
 
+def _scene_bounds(scenario: str | None) -> validate.Bounds:
+    """Where goals may be: the scenario's bounds, or anywhere not absurd without one."""
+    if not scenario:
+        return validate.EVERYWHERE
+    from world.scenario import load_scenario
+
+    return load_scenario(scenario).bounds()
+
+
 def main(args: argparse.Namespace) -> int:
     try:
         keys.validate_robot_name(args.robot)
@@ -383,6 +439,7 @@ def main(args: argparse.Namespace) -> int:
             world_timeout=args.world_timeout,
             scan_delay=delay,
             stop=stop,
+            bounds=_scene_bounds(args.scenario),
         )
         # What start-up made lives as long as the process: the collector need not look at it
         # again (its full passes over numpy, zenoh and osqp objects cost steps).

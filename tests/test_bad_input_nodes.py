@@ -87,16 +87,17 @@ def test_agent_counts_drops_and_says_so_once_per_kind(peer_session, capsys):
     assert err.count("dropped a malformed pose") == 1
 
 
-def test_agent_answers_a_nan_pose_with_a_zero_command_and_a_reason(peer_session):
-    node = AgentNode(peer_session, "tb2", FilterParams(), prefix="fuzznan", goal=(1.0, 0.0))
+def test_agent_drops_a_nan_pose_and_answers_the_next_good_one(peer_session):
+    node = AgentNode(peer_session, "tb0", FilterParams(), prefix="fuzznan", goal=(1.0, 0.0))
     sent = []
     node._cmd.put = sent.append  # what would go on the wire
     records = []
     node._rec.put = records.append
     node.handle("scan", _valid("scan"))
     node.handle("pose", encode(pose_msg(0.0, "world", float("nan"), 0.0, 0.0)))
-    assert (sent[-1].twist.linear.x, sent[-1].twist.angular.z) == (0.0, 0.0)
-    assert records[-1].status == "bad_input" and records[-1].reason
+    assert sent == [] and node.dropped == {"pose": 1}  # not answered: it is not a pose
+    node.handle("pose", _valid("pose"))
+    assert len(sent) == 1 and records[-1].status != "bad_input"
 
 
 @FUZZ
@@ -105,14 +106,15 @@ def test_world_survives_random_payloads(world, tag, payload):
     world._handle(Received(tag, "fuzzworld/tb0/x", payload, None), (0, 0))
 
 
-def test_world_ignores_non_finite_commands_and_counts_them(world, capsys):
-    before = world.book["tb1"].bad_messages
+def test_world_drops_non_finite_commands_and_counts_them(world, capsys):
+    before = world.book["tb1"].bad_messages.get("cmd_vel", 0)
+    world._cmds[world.index["tb1"]] = (0.1, 0.0)
     bad = twist_msg(0.0, "tb1", float("nan"), float("inf"))
     robot = world._handle(Received("cmd", "fuzzworld/tb1/cmd_vel", encode(bad), None), (0, 0))
-    assert robot == "tb1"  # the tick is answered: with zero velocity
-    assert tuple(world._cmds[world.index["tb1"]]) == (0.0, 0.0)
-    assert world.book["tb1"].bad_messages == before + 1
-    assert "non-finite command" in capsys.readouterr().err
+    assert robot is None  # the tick is not answered by it: the agent's real command will be
+    assert tuple(world._cmds[world.index["tb1"]]) == (0.1, 0.0)
+    assert world.book["tb1"].bad_messages["cmd_vel"] == before + 1
+    assert "is not finite" in capsys.readouterr().err
 
 
 def test_world_drops_garbage_for_robots_it_does_not_know(world):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from schemas.bus import Received
@@ -38,6 +39,8 @@ def world(peer_session, request):
     node = WorldNode(load_scenario("headon2"), peer_session, prefix=f"wn{id(request)}")
     for n in node.names:
         node.book[n].live = True
+    while node.sim.time < 1.0:  # at 1 s: the commands below answer now or the tick before
+        node.sim.step(np.zeros((len(node.names), 2)))
     return node
 
 
@@ -72,12 +75,13 @@ def test_the_wait_ends_with_every_awaited_command_applied(world):
 
 def test_a_command_answering_another_tick_does_not_count(world):
     stamp, take = Time(1, 0), world._taker("cmd")
-
-    def feed():
-        take(_command(world, "tb0", stamp, 0.1))
-        take(_command(world, "tb1", Time(0, 980_000_000), 0.2))  # last tick's, late
-
-    _await(world, stamp, feed, timeout=0.3)
+    key = (stamp.sec, stamp.nanosec)
+    with world._cond:
+        world._pending, world._stamp = set(world.names), key
+    take(_command(world, "tb0", stamp, 0.1))
+    take(_command(world, "tb1", Time(0, 980_000_000), 0.2))  # last tick's, late
+    # Both are in before the wait: it ends at its deadline (now), whatever the machine's load.
+    world._await_commands(key, time.monotonic(), 0.3)
     assert world.book["tb1"].timeouts == 1
     assert world.book["tb0"].timeouts == 0
     assert world._cmds[world.index["tb1"], 0] == 0.0

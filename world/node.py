@@ -39,13 +39,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import zenoh
 
-from schemas import keys
+from schemas import keys, validate
 from schemas.bus import Inbox, Received, SeqPublisher
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import PoseEncoder, ScanEncoder
 from schemas.helpers import clock_msg, header, point_msg, point_xy
 from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
-from schemas.peek import peek_filter, peek_twist
+from schemas.peek import peek_filter, peek_frame_id, peek_twist
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
@@ -54,6 +54,12 @@ from world.sim import Sim
 STILL_SPEED, STILL_FOR = 0.01, 5.0
 #: default wall-clock timeouts (s) of the two clocks
 DEFAULT_TIMEOUT = {"lockstep": 2.0, "realtime": 0.5}
+#: input stamps may be this far (s) ahead of / behind the world's clock; beyond, refused
+STAMP_AHEAD_S, STAMP_BEHIND_S = 0.001, 10.0
+#: |u| or |u_nom| (m/s) of a filter record beyond this is absurd
+FILTER_SPEED_MAX = 10.0
+#: the summary's kind of each input tag
+KIND = {"cmd": "cmd_vel", "goal": "goal", "filter": "filter"}
 
 
 def static_map_msg(scenario: Scenario, stamp_s: float) -> StaticMap:
@@ -94,7 +100,7 @@ class RobotBook:
     variant: str = ""
     last_cmd: tuple[float, float] = (0.0, 0.0)
     last_cmd_wall: float = -math.inf
-    bad_messages: int = 0
+    bad_messages: dict[str, int] = field(default_factory=dict)  # kind -> inputs dropped
     matched: bool = False
     sum_u: float = 0.0
     sum_u_nom: float = 0.0
@@ -140,6 +146,7 @@ class WorldNode:
         self.names = scenario.robot_names()
         self.index = {n: i for i, n in enumerate(self.names)}
         self.book = {n: RobotBook() for n in self.names}
+        self.bounds = scenario.bounds()  # where goals may be set
         self._pub: dict[tuple[str, str], SeqPublisher] = {}
         for n in self.names:
             for topic in ("scan", "pose", "goal"):
@@ -248,16 +255,18 @@ class WorldNode:
                 msg = decode(PointStamped, item.payload)
             else:
                 msg = peek_filter(item.payload)  # the few fields kept here, read in place
+            bad, once = self._nonsense(item, robot, msg), "absurd"
         except DecodeError as exc:
-            book.bad_messages += 1
-            self._warn_once(
-                f"decode-{item.tag}", f"dropped a malformed {item.tag} from {robot}: {exc}"
-            )
+            bad, once = f"malformed: {exc}", "malformed"
+        if bad is not None:  # dropped: the last good value stays
+            kind = KIND[item.tag]
+            book.bad_messages[kind] = book.bad_messages.get(kind, 0) + 1
+            self._warn_once(f"{once}-{kind}", f"dropped a {kind} from {robot}: {bad}")
             return None
         if item.tag == "goal":
             xy = point_xy(msg)
             i = self.index[robot]
-            if all(math.isfinite(c) for c in xy) and tuple(self.sim.goals()[i]) != xy:
+            if tuple(self.sim.goals()[i]) != xy:
                 self.sim.set_goal(i, xy)
                 self._event("goal_changed", robot, x=xy[0], y=xy[1])
             return None
@@ -278,12 +287,6 @@ class WorldNode:
                 book.sum_u_nom += msg.nominal_speed
             return None
         sec, nsec, v, w = msg
-        if not (math.isfinite(v) and math.isfinite(w)):
-            book.bad_messages += 1
-            self._warn_once(
-                "nan-cmd", f"ignored a non-finite command from {robot}: v={v} omega={w}"
-            )
-            v = w = 0.0
         book.last_cmd = (v, w)
         book.last_cmd_wall = time.monotonic()
         sent = self._scan_sent.get((sec, nsec))
@@ -293,6 +296,28 @@ class WorldNode:
             self._cmds[self.index[robot]] = (v, w)
             return robot
         return None
+
+    def _nonsense(self, item: Received, robot: str, msg) -> str | None:
+        """Why a decoded input makes no sense (:mod:`schemas.validate`), or None."""
+        now = self.sim.time
+        if item.tag == "goal":
+            h = msg.header
+            t, bad = h.stamp.to_sec(), validate.goal(h.frame_id, *point_xy(msg), self.bounds)
+        elif item.tag == "cmd":
+            sec, nsec, v, w = msg
+            lim = self.sim.limits
+            t = sec + nsec * 1e-9
+            bad = validate.command(
+                peek_frame_id(item.payload), robot, v, w, v_max=lim.v_max, omega_max=lim.omega_max
+            )
+        else:
+            t, fid = msg.stamp, peek_frame_id(item.payload)
+            bad = validate.filter_record(
+                fid, robot, msg.k_sts, msg.u_nom, msg.u, speed_max=FILTER_SPEED_MAX
+            )
+        return bad or validate.stamp(
+            t, now, ahead=STAMP_AHEAD_S, behind=STAMP_BEHIND_S, what="the world's clock"
+        )
 
     def _liveness(self, robot: str, alive: bool) -> None:
         book = self.book.get(robot)
