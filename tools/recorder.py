@@ -36,9 +36,10 @@ from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
-from schemas import codec, messages
+from schemas import codec, messages, validate
 from schemas.definitions import message_def, ros2msg_definition
 from schemas.keys import message_type_for_topic, parse_key
+from schemas.peek import peek_frame_id, peek_pose_raw, peek_scan, peek_twist
 
 #: channel of the derived world -> robot transforms; a leading "/" keeps it out of the
 #: Zenoh key space, so replay never republishes it
@@ -68,7 +69,9 @@ class TopicStats:
     numbers say were sent but never arrived, in ``gaps`` separate holes; ``late`` arrived
     out of order (they had been counted missing, and are not any more); ``restarts`` counts
     sequences that started again from 0 (a publisher restarted); ``without_seq`` messages
-    carried no sequence attachment. Times are receive times in ns since the Unix epoch.
+    carried no sequence attachment; ``absurd`` were well formed but make no sense
+    (:mod:`schemas.validate`: NaN, far away, wrong frame, ...), recorded as they came but
+    not used to derive transforms. Times are receive times in ns since the Unix epoch.
     """
 
     key: str
@@ -82,6 +85,7 @@ class TopicStats:
     late: int = 0
     restarts: int = 0
     without_seq: int = 0
+    absurd: int = 0
     first_log_time: int = 0
     last_log_time: int = 0
 
@@ -148,6 +152,27 @@ def cdr_stamp_ns(payload: bytes) -> int | None:
         return None
     sec, nsec = (_STAMP_LE if payload[1] & 1 else _STAMP_BE).unpack_from(payload, 4)
     return max(0, sec * 1_000_000_000 + nsec)
+
+
+def absurd_reason(topic: str, robot: str, payload: bytes) -> str | None:
+    """Why a robot's pose, goal, scan or command makes no sense, or None (also for other
+    topics and for payloads that do not decode: those are recorded as they came)."""
+    try:
+        if topic == "pose":
+            _, _, (x, y, z, *q) = peek_pose_raw(payload)
+            return validate.pose(peek_frame_id(payload), x, y, z, tuple(q))
+        if topic == "goal":
+            p = codec.decode("geometry_msgs/msg/PointStamped", payload)
+            return validate.goal(p.header.frame_id, p.point.x, p.point.y)
+        if topic == "scan":
+            _, _, scan_time, ranges = peek_scan(payload)
+            return validate.scan(peek_frame_id(payload), robot, ranges, ranges.size, scan_time)
+        if topic == "cmd_vel":
+            _, _, v, w = peek_twist(payload)
+            return validate.command(peek_frame_id(payload), robot, v, w, v_max=1e3, omega_max=1e3)
+    except codec.DecodeError:
+        return None
+    return None
 
 
 # -- derived transforms --------------------------------------------------------------------
@@ -304,7 +329,12 @@ class LogWriter:
         stats.count(seq, len(payload), log_time)
         sequence = (seq if seq is not None else stats.received) & 0xFFFFFFFF
         self._add_message(channel.id, log_time, payload, publish_time, sequence)
-        if channel.type_name == TF_TYPE:
+        absurd = absurd_reason(key.rpartition("/")[2], channel.robot, payload)
+        if absurd is not None:  # recorded as it came; counted, said once, no transform from it
+            stats.absurd += 1
+            if stats.absurd == 1:
+                print(f"recorder: an absurd message on {key}: {absurd}", file=sys.stderr)
+        elif channel.type_name == TF_TYPE:
             self.derive_tf = False  # the wire carries transforms itself: do not duplicate them
         elif self.derive_tf and channel.type_name == POSE_TYPE:
             self._write_tf(channel, payload, log_time, publish_time)

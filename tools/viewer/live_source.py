@@ -11,11 +11,12 @@ the viewer only).
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from typing import Any
 
-from schemas import keys
+from schemas import keys, validate
 from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from tools.viewer.model import RunState
@@ -24,6 +25,26 @@ from tools.viewer.model import RunState
 LATEST_ONLY: frozenset[str] = frozenset({"pose", "scan", "filter", "clock"})
 #: topics of which every sample matters
 EVERY: frozenset[str] = frozenset({"events", "goal", "map"})
+#: |u| or |u_nom| (m/s) of a filter record beyond this is absurd
+FILTER_SPEED_MAX = 10.0
+
+
+def absurd_reason(robot: str, topic: str, msg: Any) -> str | None:
+    """Why a decoded robot pose, scan, goal or filter record makes no sense, or None."""
+    if topic == "pose":
+        p, q = msg.pose.position, msg.pose.orientation
+        return validate.pose(msg.header.frame_id, p.x, p.y, p.z, (q.x, q.y, q.z, q.w))
+    if topic == "scan":
+        r = msg.ranges
+        return validate.scan(msg.header.frame_id, robot, r, r.size, msg.scan_time)
+    if topic == "goal":
+        return validate.goal(msg.header.frame_id, msg.point.x, msg.point.y)
+    if topic == "filter":
+        u_nom, u = tuple(msg.u_nom), tuple(msg.u)
+        return validate.filter_record(
+            msg.header.frame_id, robot, msg.k_sts, u_nom, u, speed_max=FILTER_SPEED_MAX
+        )
+    return None
 
 
 class LiveSource:
@@ -47,6 +68,7 @@ class LiveSource:
         self._goal_pubs: dict[str, SeqPublisher] = {}
         self.received = 0
         self.decoded = 0
+        self.absurd: dict[str, int] = {}  # topic -> well-formed samples refused as absurd
 
     def __enter__(self) -> LiveSource:
         self.start()
@@ -106,6 +128,12 @@ class LiveSource:
                 msg = decode(keys.message_type_for_topic(topic), payload)
             except Exception:  # a malformed sample: count it, keep going
                 self.state.undecodable += 1
+                continue
+            bad = None if owner == keys.WORLD else absurd_reason(owner, topic, msg)
+            if bad is not None:  # not shown: the last good one stays
+                self.absurd[topic] = self.absurd.get(topic, 0) + 1
+                if self.absurd[topic] == 1:
+                    print(f"viewer: not showing a {topic} of {owner}: {bad}", file=sys.stderr)
                 continue
             self.state.ingest(owner, topic, msg)
             self.decoded += 1
