@@ -167,8 +167,10 @@ class AgentNode:
         While a world is served (a pose taken in the last ``world_timeout`` s), a stamp
         more than ``ahead_ns`` after or ``behind_ns`` before the newest pose is refused
         (``behind_ns`` < 0: it must be that much after). Once the world has been quiet that
-        long any stamp is taken: a new or resumed world may start anywhere.
+        long any stamp from 0 on is taken: a new or resumed world may start anywhere.
         """
+        if t_ns < 0:
+            return f"header.stamp {t_ns * 1e-9:.9f} s is before the clock's start (0 s)"
         if self._pose_ns is None or time.monotonic() - self._last_pose_wall > self.world_timeout:
             return None
         if -behind_ns <= t_ns - self._pose_ns <= ahead_ns:
@@ -242,7 +244,9 @@ class AgentNode:
         """
         if self._latest_ns is not None and t_ns < self._latest_ns - slack_ns:
             print(
-                f"agent {self.robot}: the clock went back; a new run, filter reset", file=sys.stderr
+                f"agent {self.robot}: the clock went back from {self._latest_ns * 1e-9:.3f} s to "
+                f"{t_ns * 1e-9:.3f} s; a new run, filter reset",
+                file=sys.stderr,
             )
             self.filter.reset()
             self._scan = self._scan_ns = self._scan_pose = None
