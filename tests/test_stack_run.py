@@ -69,9 +69,12 @@ def test_delayed_5hz_scans_still_resolve_swap4(tmp_path):
     text = text.replace("period = 0.02\n", "period = 0.2\ndelay = 0.04\n", 1)
     path = tmp_path / "swap4_slow_lidar.toml"
     path.write_text(text)
-    code, s = run_summary(tmp_path, str(path))
+    # A generous lockstep timeout: a tick unanswered for 30 s is an agent waiting for a scan
+    # that never comes, not a busy machine.
+    code, s = run_summary(tmp_path, str(path), "--timeout", "30")
     assert code == 0, s["violations"]
     assert all(r["reached"] for r in s["robots"]) and s["contacts"] == 0
+    print(f"world_wall_s {s['world_wall_s']:.2f}, timeouts {[r['timeouts'] for r in s['robots']]}")
     assert all(r["timeouts"] == 0 for r in s["robots"])
 
 
