@@ -7,6 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.stack  # runs `zencbf secure-config` processes
+
 
 def secure_config(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(

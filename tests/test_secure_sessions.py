@@ -177,6 +177,7 @@ def test_one_roles_password_does_not_open_another_role(sec: SecureRun) -> None:
         open_as(sec, "world", password=sec.passwords["agent:tb0"], timeout_ms=1000)
 
 
+@pytest.mark.stack  # starts an agent-like process
 def test_a_killed_agents_token_ends_for_the_world(sec: SecureRun) -> None:
     """The router's own undeclaration of a dead session's token passes the ACL too."""
     code = (

@@ -19,6 +19,8 @@ import zenoh
 
 from tools.secure import SecureRun, TlsFiles
 
+pytestmark = pytest.mark.stack  # runs openssl and TLS routers
+
 P = "zencbf"
 
 

@@ -23,11 +23,14 @@ from tools.viewer.browser import HeadlessPage, find_chromium
 from tools.viewer.model import UNKNOWN
 from tools.viewer.scene import STATE_COLORS
 
-pytestmark = pytest.mark.skipif(
-    find_chromium() is None,
-    reason="chromium is not installed (Debian: apt-get install chromium); the browser "
-    "test needs it to render the page",
-)
+pytestmark = [
+    pytest.mark.stack,  # starts a viewer process and chromium
+    pytest.mark.skipif(
+        find_chromium() is None,
+        reason="chromium is not installed (Debian: apt-get install chromium); the browser "
+        "test needs it to render the page",
+    ),
+]
 
 #: per-channel tolerance when looking for a state colour (edges are anti-aliased)
 TOLERANCE = 18

@@ -10,6 +10,7 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from schemas.codec import encode
 from schemas.helpers import pose_msg
@@ -29,6 +30,7 @@ def _log(path: Path) -> Path:
     return path
 
 
+@pytest.mark.stack  # starts a viewer process
 def test_a_busy_port_moves_the_viewer_and_the_printed_url_is_served(tmp_path):
     log = _log(tmp_path / "run.mcap")
     with socket.socket() as busy:
@@ -57,6 +59,7 @@ def test_a_busy_port_moves_the_viewer_and_the_printed_url_is_served(tmp_path):
             proc.wait(timeout=10)
 
 
+@pytest.mark.stack  # starts a viewer process
 def test_the_url_file_holds_the_url_printed(tmp_path):
     log = _log(tmp_path / "run.mcap")
     url_file = tmp_path / "url.txt"
