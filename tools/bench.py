@@ -17,6 +17,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "record": ("tools.bench_record", "recorder throughput in messages per second"),
     "run": ("tools.bench_run", "wall time and latency of a whole distributed run"),
     "view": ("tools.bench_view", "viewer update cost for N robots"),
+    "network": ("tools.bench_network", "swap4 across namespaces against delay and loss"),
     "all": ("tools.bench_all", "every headline number in one table"),
 }
 
