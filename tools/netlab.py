@@ -71,7 +71,7 @@ class Condition:
     def label(self) -> str:
         parts = []
         if self.delay_s or self.jitter_s:
-            parts.append(f"{self.delay_s * 1e3:g}+-{self.jitter_s * 1e3:g} ms")
+            parts.append(f"{self.delay_s * 1e3:.0f}+-{self.jitter_s * 1e3:.0f} ms")
         if self.loss_pct:
             parts.append(f"{self.loss_pct:g} % loss")
         if self.partition_at_s is not None:
