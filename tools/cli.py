@@ -22,6 +22,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "scenario": ("tools.scenario_gen", "print a generated scenario (e.g. a circle swap) as TOML"),
     "verify-steps": ("tools.verify_steps", "replay a reference step-vector file open loop"),
     "suite": ("tools.suite", "deadlock benchmark suite: scenario families x filter variants"),
+    "chaos": ("tools.chaos", "bounded soak: agents killed, router and recorder restarted"),
     "bench": ("tools.bench", "benchmarks: filter step, world step, codec, recorder"),
     "record": ("tools.record", "record every message on the network into an MCAP file"),
     "recover": ("tools.recover", "rewrite the readable part of a broken MCAP into a complete one"),
