@@ -70,7 +70,7 @@ def test_a_partition_longer_than_the_zenoh_lease_is_survived_safely(lab, tmp_pat
     """
     cut = netlab.ZENOH_LEASE_S + 2.0
     cond = netlab.Condition(partition_at_s=2.0, partition_s=cut)
-    s = netlab.run_swap4(lab, cond, tmp_path)
+    s = netlab.run_swap4(lab, cond, tmp_path, duration=40.0)  # reached by 25 s when it works
     assert s["partition_wall_s"] >= cut
     assert s["contacts"] == 0
     lost = [e["robot"] for e in s["events"] if e["kind"] == "agent_lost"]
