@@ -13,11 +13,11 @@ from schemas.messages import Time
 from tests.plugins.faulty import Hangs, NanEvery, RaisesEvery, Straight
 
 
-def _scan(t: float) -> bytes:
+def _scan(t: float, robot: str) -> bytes:
     return encode(
         scan_msg(
             t,
-            "tb0",
+            robot,
             [0.5] * 360,
             angle_min=0.0,
             angle_increment=math.radians(1),
@@ -47,7 +47,7 @@ def _node(peer_session, robot: str, controller, **kw) -> tuple[AgentNode, Wire]:
 
 def _tick(node: AgentNode, k: int) -> None:
     t = 0.02 * k
-    node.handle("scan", _scan(t))
+    node.handle("scan", _scan(t, node.robot))
     node.handle("pose", encode(pose_msg(t, "world", 0.0, 0.0, 0.0)))
 
 

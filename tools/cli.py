@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "verify-steps": ("tools.bench.verify_steps", "replay a reference step-vector file open loop"),
     "suite": ("tools.suite.suite", "deadlock suite: scenario families x controllers"),
+    "chaos": ("tools.net.chaos", "bounded soak: agents killed, router and recorder restarted"),
     "bench": ("tools.bench.command", "benchmarks: filter step, world step, codec, recorder"),
     "record": ("tools.log.record", "record every message on the network into an MCAP file"),
     "recover": (

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -127,7 +127,7 @@ class RobotBook:
     timeouts: int = 0
     circulation_s: float = 0.0
     variant: str = ""
-    bad_messages: int = 0
+    bad_messages: dict[str, int] = field(default_factory=dict)  # kind -> inputs dropped
     controller_faults: int = 0
     sum_u: float = 0.0
     sum_u_nom: float = 0.0
@@ -216,7 +216,7 @@ def robot_summary(
         "deadlock_at": book.deadlock_at,
         "livelock": failure == "livelock",
         "moved_last_s": moved_last,
-        "bad_messages": book.bad_messages,
+        "bad_messages": dict(book.bad_messages),
         "controller_faults": book.controller_faults,
     }
 

@@ -18,6 +18,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "run": ("tools.bench.run", "wall time and latency of a whole distributed run"),
     "view": ("tools.bench.view", "viewer update cost for N robots"),
     "scale": ("tools.bench.scale", "real-time factor, latency, CPU, memory per robot, N = 4..128"),
+    "network": ("tools.bench.network", "swap4 across namespaces against delay and loss"),
     "all": ("tools.bench.headline", "every headline number in one table"),
 }
 
