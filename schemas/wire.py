@@ -1,0 +1,390 @@
+"""The two wires a run can speak, behind one interface: which key a (robot, topic) travels
+on, what each sample carries beside its CDR bytes, and how a process announces itself.
+
+* ``bridge``: the layout of :mod:`schemas.keys` (``<prefix>/<robot>/<topic>``, the shape
+  zenoh-bridge-ros2dds uses), an 8-byte sequence number from 0 on every sample, and the
+  agent's liveliness token ``<prefix>/<robot>/agent``.
+* ``ros2``: what rmw_zenoh_cpp speaks (:mod:`schemas.ros2`): ROS topics
+  ``/<namespace>/<robot>/scan|pose|goal|cmd_vel|filter``, ``/<namespace>/clock`` and
+  ``/<namespace>/tf``, the world's ``/<namespace>/zencbf/events|map``; data keys
+  ``<domain>/<topic>/<pkg>::msg::dds_::<Type>_/RIHS01_<hex>``; the 33-byte attachment
+  (sequence from 1); one ROS node per process (``/<namespace>/<robot>/zencbf_agent``,
+  ``/<namespace>/zencbf_world``, ...) with its NN, MP and MS graph tokens. An agent is live
+  while its node's NN token exists.
+
+Processes get a wire from :func:`wire_from_args` and open it on their session
+(:meth:`Wire.open`); keys, publishers and subscriptions then come from the wire, so the
+agent, the world and the tools do not know which one they speak.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Iterable
+from typing import Any, Protocol
+
+import zenoh
+
+from schemas import keys
+from schemas.bus import SeqPublisher
+from schemas.codec import encode
+from schemas.ros2 import graph, names
+from schemas.ros2.attachment import attachment_seq
+from schemas.ros2.node import Ros2Node
+
+WIRES = ("bridge", "ros2")
+DEFAULT_WIRE = "bridge"
+#: the ROS node name of each kind of zencbf process (agents' live in their robot's namespace)
+AGENT_NODE = "zencbf_agent"
+#: the chunk under which the world's own topics (events, map) go on the ros2 wire
+ZENCBF_NS = "zencbf"
+
+
+class Publisher(Protocol):
+    key: str
+    seq: int
+
+    def put(self, msg: Any) -> None: ...
+    def put_bytes(self, data: bytes) -> None: ...
+    @property
+    def matched(self) -> bool: ...
+    def undeclare(self) -> None: ...
+
+
+class Endpoints(Protocol):
+    """A process's presence on a wire: its publishers, subscriptions and tokens."""
+
+    def publisher(
+        self, owner: str, topic: str, *, block: bool = True, encoder: Callable[[Any], bytes] = ...
+    ) -> Publisher: ...
+    def subscribe(
+        self, owner: str, topic: str, callback: Callable[[zenoh.Sample], None]
+    ) -> zenoh.Subscriber: ...
+    def subscribe_all(
+        self, topic: str, robots: Iterable[str], callback: Callable[[zenoh.Sample], None]
+    ) -> zenoh.Subscriber: ...
+    def hold_agent_token(self, robot: str) -> None: ...
+    def close(self) -> None: ...
+
+
+class Wire(Protocol):
+    name: str
+
+    def robot_key(self, robot: str, topic: str) -> str: ...
+    def world_key(self, topic: str) -> str: ...
+    def all_robots_key(self, topic: str) -> str: ...
+    def everything_key(self) -> str: ...
+    def parse_key(self, key: str) -> tuple[str, str]: ...
+    def channel_name(self, key: str) -> str: ...
+    def key_of_channel(self, name: str, type_name: str) -> str: ...
+    def seq_of(self, attachment: bytes | None) -> int | None: ...
+    @property
+    def first_seq(self) -> int: ...
+    @property
+    def agents_token_expr(self) -> str: ...
+    def agent_of_token(self, key: str) -> str | None: ...
+    def open(self, session: zenoh.Session, node: str, *, robot: str | None = None) -> Endpoints: ...
+
+
+# ---- bridge ------------------------------------------------------------------------------
+
+
+class BridgeWire:
+    """``<prefix>/<robot>/<topic>`` keys with 8-byte sequence numbers (see :mod:`schemas.keys`)."""
+
+    name = "bridge"
+    first_seq = 0
+
+    def __init__(self, prefix: str = keys.DEFAULT_PREFIX) -> None:
+        self.prefix = keys.validate_prefix(prefix)
+
+    def robot_key(self, robot: str, topic: str) -> str:
+        return keys.robot_key(self.prefix, robot, topic)
+
+    def world_key(self, topic: str) -> str:
+        return keys.world_key(self.prefix, topic)
+
+    def all_robots_key(self, topic: str) -> str:
+        return keys.all_robots_key(self.prefix, topic)
+
+    def everything_key(self) -> str:
+        return keys.everything_key(self.prefix)
+
+    def parse_key(self, key: str) -> tuple[str, str]:
+        return keys.parse_key(self.prefix, key)
+
+    def channel_name(self, key: str) -> str:
+        """The name a recording gives the key's channel: the key itself."""
+        return key
+
+    def key_of_channel(self, name: str, type_name: str) -> str:
+        return name
+
+    def seq_of(self, attachment: bytes | None) -> int | None:
+        if attachment is None or len(attachment) != 8:
+            return None
+        return int.from_bytes(attachment, "little")
+
+    @property
+    def agents_token_expr(self) -> str:
+        return keys.agent_token_key(self.prefix, "*")
+
+    def agent_of_token(self, key: str) -> str | None:
+        parts = key.split("/")
+        if len(parts) < 2 or parts[-1] != keys.AGENT_TOKEN:
+            return None
+        return parts[-2]
+
+    def open(self, session: zenoh.Session, node: str, *, robot: str | None = None) -> _BridgeEnd:
+        return _BridgeEnd(self, session)
+
+
+class _BridgeEnd:
+    def __init__(self, wire: BridgeWire, session: zenoh.Session) -> None:
+        self.wire, self.session = wire, session
+        self._tokens: list[Any] = []
+
+    def _key(self, owner: str, topic: str) -> str:
+        return (
+            self.wire.world_key(topic) if owner == keys.WORLD else self.wire.robot_key(owner, topic)
+        )
+
+    def publisher(
+        self,
+        owner: str,
+        topic: str,
+        *,
+        block: bool = True,
+        encoder: Callable[[Any], bytes] = encode,
+    ) -> SeqPublisher:
+        return SeqPublisher(self.session, self._key(owner, topic), block=block, encoder=encoder)
+
+    def subscribe(self, owner: str, topic: str, callback: Callable[[zenoh.Sample], None]):
+        return self.session.declare_subscriber(self._key(owner, topic), callback)
+
+    def subscribe_all(self, topic: str, robots: Iterable[str], callback):
+        return self.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
+
+    def hold_agent_token(self, robot: str) -> None:
+        key = keys.agent_token_key(self.wire.prefix, robot)
+        self._tokens.append(self.session.liveliness().declare_token(key))
+
+    def close(self) -> None:
+        for t in self._tokens:
+            t.undeclare()
+        self._tokens.clear()
+
+
+# ---- ros2 --------------------------------------------------------------------------------
+
+
+class Ros2Wire:
+    """rmw_zenoh's keys, attachments and graph tokens (see :mod:`schemas.ros2`).
+
+    ``namespace``: an optional ROS namespace (``"lab"`` or ``"/lab"``) in front of every
+    topic; ``domain``: the ROS domain id (default ``$ROS_DOMAIN_ID``, else 0).
+    """
+
+    name = "ros2"
+    first_seq = 1
+
+    def __init__(self, namespace: str = "", domain: int | str | None = None) -> None:
+        self.domain = names.domain_id(domain)
+        self.namespace = names.join_name(namespace) if namespace.strip("/") else "/"
+        self._ns = "" if self.namespace == "/" else self.namespace
+        self._by_topic: dict[str, tuple[str, str]] = {}
+        for topic in keys.WORLD_TOPICS:
+            self._by_topic[self.topic_name(keys.WORLD, topic)] = (keys.WORLD, topic)
+
+    # names
+
+    def topic_name(self, owner: str, topic: str) -> str:
+        """The ROS topic of (robot or ``"world"``, topic), e.g. ``/tb0/scan``, ``/clock``."""
+        if owner == keys.WORLD:
+            if topic not in keys.WORLD_TOPICS:
+                raise ValueError(
+                    f"{topic!r} is not a world topic; world topics: {', '.join(keys.WORLD_TOPICS)}"
+                )
+            if topic in ("clock", "tf"):
+                return names.join_name(self._ns, topic)
+            return names.join_name(self._ns, ZENCBF_NS, topic)
+        keys.validate_robot_name(owner)
+        if topic not in keys.ROBOT_TOPICS:
+            raise ValueError(
+                f"{topic!r} is not a robot topic; robot topics: {', '.join(keys.ROBOT_TOPICS)}"
+            )
+        return names.join_name(self._ns, owner, topic)
+
+    def robot_namespace(self, robot: str) -> str:
+        """The ROS namespace of a robot's own node: ``/<namespace>/<robot>``."""
+        return names.join_name(self._ns, keys.validate_robot_name(robot))
+
+    # keys
+
+    def robot_key(self, robot: str, topic: str) -> str:
+        keys.validate_robot_name(robot)
+        return names.data_key(
+            self.domain, self.topic_name(robot, topic), keys.message_type_for_topic(topic)
+        )
+
+    def world_key(self, topic: str) -> str:
+        return names.data_key(
+            self.domain, self.topic_name(keys.WORLD, topic), keys.message_type_for_topic(topic)
+        )
+
+    def all_robots_key(self, topic: str) -> str:
+        """Every robot's ``topic``: ``<domain>/<ns>/*/<topic>/<type>/<hash>``."""
+        example = self.robot_key("x", topic).split("/")
+        i = len(self._ns.strip("/").split("/")) + 1 if self._ns else 1
+        example[i] = "*"
+        return "/".join(example)
+
+    def everything_key(self) -> str:
+        return f"{self.domain}/**" if not self._ns else f"{self.domain}/{self._ns.strip('/')}/**"
+
+    def parse_key(self, key: str) -> tuple[str, str]:
+        """A data key -> (robot or ``"world"``, topic); ``ValueError`` for any other key,
+        including one with a type or hash other than the topic's."""
+        dom, topic_name, type_name, hash_ = names.parse_data_key(key)
+        if dom != self.domain:
+            raise ValueError(f"key {key!r} is in ROS domain {dom}, not {self.domain}")
+        found = self._by_topic.get(topic_name)
+        if found is None:
+            head = self._ns + "/"
+            rest = topic_name[len(head) :].split("/") if topic_name.startswith(head) else []
+            if len(rest) != 2 or rest[1] not in keys.ROBOT_TOPICS:
+                raise ValueError(f"key {key!r}: {topic_name!r} is not a topic of this run")
+            keys.validate_robot_name(rest[0])
+            found = (rest[0], rest[1])
+        want = keys.message_type_for_topic(found[1])
+        if (type_name, hash_) != (want, _hash(want)):
+            raise ValueError(
+                f"key {key!r} carries {type_name} {hash_}; {topic_name} is {want} {_hash(want)}"
+            )
+        return found
+
+    def channel_name(self, key: str) -> str:
+        """The name a recording gives the key's channel: its ROS topic (``/tb0/scan``)."""
+        return names.parse_data_key(key)[1]
+
+    def key_of_channel(self, name: str, type_name: str) -> str:
+        return names.data_key(self.domain, name, type_name)
+
+    def seq_of(self, attachment: bytes | None) -> int | None:
+        return attachment_seq(attachment)
+
+    # agents' liveliness: the NN token of their node
+
+    @property
+    def agents_token_expr(self) -> str:
+        return f"{graph.ADMIN_SPACE}/{self.domain}/*/*/*/{graph.NODE}/*/*/{AGENT_NODE}"
+
+    def agent_of_token(self, key: str) -> str | None:
+        try:
+            ent = graph.parse_token(key)
+        except ValueError:
+            return None
+        if ent.kind != graph.NODE or ent.node != AGENT_NODE or ent.domain != self.domain:
+            return None
+        head, _, robot = ent.namespace.rpartition("/")
+        if (head or "/") != (self._ns or "/") or not keys.is_valid_robot_name(robot):
+            return None
+        return robot
+
+    def open(self, session: zenoh.Session, node: str, *, robot: str | None = None) -> _Ros2End:
+        """``node`` in the run's namespace, or in ``robot``'s (``/<ns>/<robot>``)."""
+        ns = self.robot_namespace(robot) if robot else (self._ns or "/")
+        return _Ros2End(self, Ros2Node(session, node, ns, domain=self.domain))
+
+
+def _hash(type_name: str) -> str:
+    from schemas.ros2.typehash import type_hash
+
+    return type_hash(type_name)
+
+
+class _Ros2End:
+    def __init__(self, wire: Ros2Wire, node: Ros2Node) -> None:
+        self.wire, self.node = wire, node
+
+    def publisher(
+        self,
+        owner: str,
+        topic: str,
+        *,
+        block: bool = True,
+        encoder: Callable[[Any], bytes] = encode,
+    ):
+        name = self.wire.topic_name(owner, topic)
+        return self.node.publisher(
+            name, keys.message_type_for_topic(topic), block=block, encoder=encoder
+        )
+
+    def subscribe(self, owner: str, topic: str, callback: Callable[[zenoh.Sample], None]):
+        name = self.wire.topic_name(owner, topic)
+        return self.node.subscribe(name, keys.message_type_for_topic(topic), callback)
+
+    def subscribe_all(self, topic: str, robots: Iterable[str], callback):
+        """One Zenoh subscription for every robot's ``topic``, one MS token per robot."""
+        type_name = keys.message_type_for_topic(topic)
+        sub = self.node.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
+        for r in robots:
+            self.node.announce_subscription(self.wire.topic_name(r, topic), type_name)
+        return sub
+
+    def hold_agent_token(self, robot: str) -> None:
+        """Nothing more to hold: the agent's node token is its liveliness."""
+
+    def close(self) -> None:
+        self.node.close()
+
+
+# ---- choosing one ------------------------------------------------------------------------
+
+
+def make_wire(
+    name: str = DEFAULT_WIRE,
+    *,
+    prefix: str = keys.DEFAULT_PREFIX,
+    namespace: str = "",
+    domain: int | str | None = None,
+) -> BridgeWire | Ros2Wire:
+    """The wire called ``name`` (``"bridge"`` or ``"ros2"``)."""
+    if name == "bridge":
+        return BridgeWire(prefix)
+    if name == "ros2":
+        return Ros2Wire(namespace, domain)
+    raise ValueError(f"unknown wire {name!r}; use one of {', '.join(WIRES)}")
+
+
+def add_wire_arguments(parser: argparse.ArgumentParser | Any) -> None:
+    """``--wire`` and ``--namespace`` (the ros2 wire's domain comes from $ROS_DOMAIN_ID)."""
+    parser.add_argument(
+        "--wire",
+        choices=WIRES,
+        default=DEFAULT_WIRE,
+        help=f"bridge: <prefix>/<robot>/<topic> keys; ros2: rmw_zenoh (default {DEFAULT_WIRE})",
+    )
+    parser.add_argument(
+        "--namespace",
+        default="",
+        help="ROS namespace in front of every topic on the ros2 wire (default none)",
+    )
+
+
+def wire_from_args(args: argparse.Namespace) -> BridgeWire | Ros2Wire:
+    """The wire a parsed command line asks for (``--wire``, ``--prefix``, ``--namespace``)."""
+    return make_wire(
+        getattr(args, "wire", DEFAULT_WIRE),
+        prefix=getattr(args, "prefix", keys.DEFAULT_PREFIX),
+        namespace=getattr(args, "namespace", "") or "",
+    )
+
+
+__all__ = [
+    "BridgeWire",
+    "Ros2Wire",
+    "make_wire",
+    "add_wire_arguments",
+    "wire_from_args",
+]
