@@ -40,7 +40,6 @@ from agents.filter import SafetyFilter, StepRecord
 from agents.params import FilterParams, ParamError
 from agents.standstill import robot_seed
 from schemas import keys
-from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import FilterRecordEncoder
 from schemas.helpers import point_xy
@@ -54,6 +53,7 @@ from schemas.messages import (
     Vector3,
 )
 from schemas.peek import peek_pose, peek_scan
+from schemas.wire import AGENT_NODE, BridgeWire, Wire, wire_from_args
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
@@ -106,7 +106,9 @@ class AgentNode:
         input_wait: float = 0.5,
         scan_delay: float = 0.0,
         stop: threading.Event | None = None,
+        wire: Wire | None = None,
     ) -> None:
+        """``wire``: the keys and attachments to speak (default the bridge layout of ``prefix``)."""
         keys.validate_robot_name(robot)
         self.robot = robot
         self.prefix = prefix
@@ -131,19 +133,18 @@ class AgentNode:
         self._warned: set[str] = set()
         self.steps = 0
         self.dropped: dict[str, int] = {}
-        self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
-        self._rec = SeqPublisher(
-            session, keys.robot_key(prefix, robot, "filter"), encoder=FilterRecordEncoder().encode
-        )
+        self.wire = wire or BridgeWire(prefix)
+        self._end = self.wire.open(session, AGENT_NODE, robot=robot)
+        self._cmd = self._end.publisher(robot, "cmd_vel")
+        self._rec = self._end.publisher(robot, "filter", encoder=FilterRecordEncoder().encode)
         # Inputs are handled right in Zenoh's callback threads, under one lock: no hand-off
         # to another thread between a pose arriving and its command leaving.
         self._lock = threading.Lock()
         self._subs = [
-            session.declare_subscriber(keys.robot_key(prefix, robot, topic), self._on(topic))
-            for topic in ("scan", "pose", "goal")
+            self._end.subscribe(robot, topic, self._on(topic)) for topic in ("scan", "pose", "goal")
         ]
         # Declared last: once the world sees the token, the subscriptions above exist.
-        self._token = session.liveliness().declare_token(keys.agent_token_key(prefix, robot))
+        self._end.hold_agent_token(robot)
 
     def _drop(self, kind: str, exc: Exception) -> None:
         self.dropped[kind] = self.dropped.get(kind, 0) + 1
@@ -383,6 +384,7 @@ def main(args: argparse.Namespace) -> int:
             world_timeout=args.world_timeout,
             scan_delay=delay,
             stop=stop,
+            wire=wire_from_args(args),
         )
         # What start-up made lives as long as the process: the collector need not look at it
         # again (its full passes over numpy, zenoh and osqp objects cost steps).

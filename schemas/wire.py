@@ -63,6 +63,7 @@ class Endpoints(Protocol):
     def subscribe_all(
         self, topic: str, robots: Iterable[str], callback: Callable[[zenoh.Sample], None]
     ) -> zenoh.Subscriber: ...
+    def announce_all(self, topic: str, robots: Iterable[str]) -> None: ...
     def hold_agent_token(self, robot: str) -> None: ...
     def close(self) -> None: ...
 
@@ -165,6 +166,9 @@ class _BridgeEnd:
     def subscribe_all(self, topic: str, robots: Iterable[str], callback):
         return self.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
 
+    def announce_all(self, topic: str, robots: Iterable[str]) -> None:
+        """Nothing to announce: the bridge layout has no graph."""
+
     def hold_agent_token(self, robot: str) -> None:
         key = keys.agent_token_key(self.wire.prefix, robot)
         self._tokens.append(self.session.liveliness().declare_token(key))
@@ -248,19 +252,24 @@ class Ros2Wire:
         dom, topic_name, type_name, hash_ = names.parse_data_key(key)
         if dom != self.domain:
             raise ValueError(f"key {key!r} is in ROS domain {dom}, not {self.domain}")
-        found = self._by_topic.get(topic_name)
-        if found is None:
-            head = self._ns + "/"
-            rest = topic_name[len(head) :].split("/") if topic_name.startswith(head) else []
-            if len(rest) != 2 or rest[1] not in keys.ROBOT_TOPICS:
-                raise ValueError(f"key {key!r}: {topic_name!r} is not a topic of this run")
-            keys.validate_robot_name(rest[0])
-            found = (rest[0], rest[1])
+        found = self.parse_topic(topic_name)
         want = keys.message_type_for_topic(found[1])
         if (type_name, hash_) != (want, _hash(want)):
             raise ValueError(
                 f"key {key!r} carries {type_name} {hash_}; {topic_name} is {want} {_hash(want)}"
             )
+        return found
+
+    def parse_topic(self, name: str) -> tuple[str, str]:
+        """A ROS topic of this run (``/tb0/scan``) -> (robot or ``"world"``, topic)."""
+        found = self._by_topic.get(name)
+        if found is None:
+            head = self._ns + "/"
+            rest = name[len(head) :].split("/") if name.startswith(head) else []
+            if len(rest) != 2 or rest[1] not in keys.ROBOT_TOPICS:
+                raise ValueError(f"{name!r} is not a ROS topic of this run")
+            keys.validate_robot_name(rest[0])
+            found = (rest[0], rest[1])
         return found
 
     def channel_name(self, key: str) -> str:
@@ -294,7 +303,9 @@ class Ros2Wire:
     def open(self, session: zenoh.Session, node: str, *, robot: str | None = None) -> _Ros2End:
         """``node`` in the run's namespace, or in ``robot``'s (``/<ns>/<robot>``)."""
         ns = self.robot_namespace(robot) if robot else (self._ns or "/")
-        return _Ros2End(self, Ros2Node(session, node, ns, domain=self.domain))
+        # An agent's node token is its liveliness: announced by hold_agent_token, last.
+        announce = node != AGENT_NODE
+        return _Ros2End(self, Ros2Node(session, node, ns, domain=self.domain, announce=announce))
 
 
 def _hash(type_name: str) -> str:
@@ -326,14 +337,19 @@ class _Ros2End:
 
     def subscribe_all(self, topic: str, robots: Iterable[str], callback):
         """One Zenoh subscription for every robot's ``topic``, one MS token per robot."""
-        type_name = keys.message_type_for_topic(topic)
         sub = self.node.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
-        for r in robots:
-            self.node.announce_subscription(self.wire.topic_name(r, topic), type_name)
+        self.announce_all(topic, robots)
         return sub
 
+    def announce_all(self, topic: str, robots: Iterable[str]) -> None:
+        """MS tokens for every robot's ``topic`` (its data side subscribed by the caller)."""
+        type_name = keys.message_type_for_topic(topic)
+        for r in robots:
+            self.node.announce_subscription(self.wire.topic_name(r, topic), type_name)
+
     def hold_agent_token(self, robot: str) -> None:
-        """Nothing more to hold: the agent's node token is its liveliness."""
+        """Announce the agent's node: its NN token is the agent's liveliness."""
+        self.node.announce()
 
     def close(self) -> None:
         self.node.close()

@@ -1,5 +1,7 @@
-"""A real swap4 run through the distributed stack, recorded by `zencbf run`: every message
-decodes with ROS 2 tools that know nothing of the project's codec, and nothing was lost."""
+"""A real swap4 run through the distributed stack, recorded by `zencbf run`, on each wire:
+every message decodes with ROS 2 tools that know nothing of the project's codec, nothing
+was lost (by the publishers' own sequence numbers), and on the ros2 wire the channels are
+the ROS topics (`/tb0/scan`), as `ros2 bag record` names them."""
 
 from __future__ import annotations
 
@@ -19,13 +21,13 @@ from tools.recorder import STATS_METADATA_NAME
 pytestmark = pytest.mark.stack
 
 
-@pytest.fixture(scope="module")
-def swap4(tmp_path_factory) -> tuple[Path, dict]:
-    """(log, the run's own summary) of one swap4 run."""
+@pytest.fixture(scope="module", params=["bridge", "ros2"])
+def swap4(request, tmp_path_factory) -> tuple[Path, dict]:
+    """(log, the run's own summary) of one swap4 run on each wire."""
     tmp = tmp_path_factory.mktemp("swap4")
     log, summary = tmp / "swap4.mcap", tmp / "summary.json"
     cmd = [sys.executable, "-m", "tools.cli", "run", "swap4", "--quiet", "--record", str(log)]
-    cmd += ["--runs-dir", str(tmp), "--summary", str(summary)]
+    cmd += ["--runs-dir", str(tmp), "--summary", str(summary), "--wire", request.param]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     return log, json.loads(summary.read_text())
@@ -51,7 +53,15 @@ def test_every_message_of_a_swap4_run_decodes_with_rosbags(swap4):
             topics.add(connection.topic)
             n += 1
     assert n == sum(1 for _ in LogReader(log).messages())
-    assert {f"zencbf/tb{i}/{t}" for i in range(4) for t in ("scan", "pose", "filter")} <= topics
+    name = "/tb{i}/{t}" if _wire(log) == "ros2" else "zencbf/tb{i}/{t}"
+    robot_topics = ("scan", "pose", "goal", "cmd_vel", "filter")
+    assert {name.format(i=i, t=t) for i in range(4) for t in robot_topics} <= topics
+    if _wire(log) == "ros2":
+        assert {"/clock", "/zencbf/events", "/zencbf/map"} <= topics
+
+
+def _wire(log: Path) -> str:
+    return LogReader(log).read_all_metadata()["zencbf"].get("wire", "bridge")
 
 
 def test_a_swap4_run_loses_no_message(swap4):
@@ -59,3 +69,17 @@ def test_a_swap4_run_loses_no_message(swap4):
     topics = json.loads(LogReader(log).read_all_metadata()[STATS_METADATA_NAME]["topics"])
     assert all(t["missing"] == 0 for t in topics.values()), topics
     assert all(t["without_seq"] == 0 for t in topics.values())
+    # rmw_zenoh numbers a publisher's samples from 1, the bridge wire from 0 (a topic whose
+    # first samples went out before the recorder subscribed starts later)
+    first = 1 if _wire(log) == "ros2" else 0
+    for t in topics.values():
+        assert t["first_seq"] >= first and t["restarts"] == 0, t
+        assert t["last_seq"] - t["first_seq"] + 1 == t["received"], t
+
+
+def test_the_viewer_and_the_plots_read_the_log(swap4):
+    from tools.viewer.log_source import load_log
+
+    log, _summary = swap4
+    loaded = load_log(log)
+    assert sorted(loaded.state.robots) == [f"tb{i}" for i in range(4)]

@@ -31,9 +31,8 @@ from typing import Any
 import numpy as np
 
 from schemas import codec
-from schemas.keys import parse_key
 from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import METADATA_NAME, recorded_prefix
+from tools.recorder import METADATA_NAME, recorded_owner_topic, recorded_prefix
 
 POSE = "geometry_msgs/msg/PoseStamped"
 SCAN = "sensor_msgs/msg/LaserScan"
@@ -149,7 +148,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
         if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT):
             continue
         try:
-            owner, _topic = parse_key(prefix, topic)
+            owner, _topic = recorded_owner_topic(reader.metadata, topic)
         except ValueError:
             continue
         try:

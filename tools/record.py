@@ -17,6 +17,7 @@ from pathlib import Path
 
 import zenoh
 
+from schemas.wire import wire_from_args
 from tools.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
@@ -72,12 +73,13 @@ def main(args: argparse.Namespace) -> int:
             args.output,
             session=session,
             prefix=args.prefix,
+            wire=(wire := wire_from_args(args)),
             metadata=metadata,
             flush_interval=args.flush_interval,
             derive_tf=not args.no_tf,
         ) as rec,
     ):
-        print(f"recording {args.prefix}/** into {args.output} (Ctrl-C to stop)", flush=True)
+        print(f"recording {wire.everything_key()} into {args.output} (Ctrl-C to stop)", flush=True)
         stop.wait()
     if not args.quiet:
         print(format_stats(rec.stats()))

@@ -39,6 +39,7 @@ from mcap.writer import CompressionType, Writer
 from schemas import codec, messages
 from schemas.definitions import message_def, ros2msg_definition
 from schemas.keys import message_type_for_topic, parse_key
+from schemas.wire import BridgeWire, Ros2Wire, Wire
 
 #: channel of the derived world -> robot transforms; a leading "/" keeps it out of the
 #: Zenoh key space, so replay never republishes it
@@ -69,6 +70,7 @@ class TopicStats:
     out of order (they had been counted missing, and are not any more); ``restarts`` counts
     sequences that started again from 0 (a publisher restarted); ``without_seq`` messages
     carried no sequence attachment. Times are receive times in ns since the Unix epoch.
+    ``seq_base``: the first sequence number of a publisher (0 on the bridge wire, 1 on ros2).
     """
 
     key: str
@@ -84,6 +86,7 @@ class TopicStats:
     without_seq: int = 0
     first_log_time: int = 0
     last_log_time: int = 0
+    seq_base: int = 0
 
     def count(self, seq: int | None, size: int, log_time: int) -> None:
         """Account one received message with publisher sequence ``seq`` (None if absent)."""
@@ -104,9 +107,9 @@ class TopicStats:
             self.gaps += 1
             self.missing += seq - last - 1
             self.last_seq = seq
-        elif seq == 0:
+        elif seq == self.seq_base:
             self.restarts += 1
-            self.last_seq = 0
+            self.last_seq = seq
         else:
             self.late += 1
             self.missing = max(0, self.missing - 1)
@@ -202,8 +205,10 @@ class LogWriter:
     ``prefix`` added. ``chunk_size`` in bytes (uncompressed), ``flush_interval`` in
     seconds: the longest time a written message may stay in memory. ``derive_tf``: write
     a TFMessage on :data:`TF_TOPIC` for every pose (until a TFMessage arrives on the wire,
-    which makes derived ones redundant). A key outside the layout of :mod:`schemas.keys`
-    is not written, but counted in :attr:`unrecognised` and reported once on stderr.
+    which makes derived ones redundant). A key outside the layout of ``wire`` (default the
+    bridge layout of ``prefix``) is not written, but counted in :attr:`unrecognised` and
+    reported once on stderr. Channels are named as the wire names them: the key on the
+    bridge wire, the ROS topic (``/tb0/scan``) on the ros2 wire, as ``ros2 bag`` would.
     """
 
     def __init__(
@@ -216,6 +221,7 @@ class LogWriter:
         compression: str = "zstd",
         flush_interval: float = DEFAULT_FLUSH_INTERVAL,
         derive_tf: bool = True,
+        wire: Wire | None = None,
     ) -> None:
         if chunk_size <= 0 or chunk_size > 64 * 1024 * 1024:
             raise ValueError(f"chunk_size must be in (0, 64 MiB], got {chunk_size}")
@@ -223,6 +229,7 @@ class LogWriter:
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
         self.path = os.fspath(path)
         self.prefix = prefix
+        self.wire = wire or BridgeWire(prefix)
         self.derive_tf = derive_tf
         self.flush_interval_ns = int(flush_interval * 1e9)
         parent = os.path.dirname(os.path.abspath(self.path))
@@ -250,6 +257,7 @@ class LogWriter:
         self._closed = False
         self.started_ns = time.time_ns()
         meta = {"prefix": prefix, **_as_str_dict(metadata or {})}
+        meta.update(_wire_metadata(self.wire))
         self._writer.add_metadata(METADATA_NAME, meta)
         self.flush()
 
@@ -270,17 +278,17 @@ class LogWriter:
         except KeyError:
             pass
         try:
-            robot, topic = parse_key(self.prefix, key)
+            robot, topic = self.wire.parse_key(key)
             type_name = message_type_for_topic(topic)
         except ValueError as exc:  # a foreign key on our prefix: say so once, keep counting
             print(f"recorder: not recording {key!r}: {exc}", file=sys.stderr)
             self._channels[key] = None
             return None
         schema_id = self._schema_id(type_name)
-        channel_id = self._register_channel(key, schema_id, {"robot": robot, "topic": topic})
-        channel = _Channel(
-            channel_id, leads_with_stamp(type_name), robot, type_name, TopicStats(key, type_name)
-        )
+        name = self.wire.channel_name(key)
+        channel_id = self._register_channel(name, schema_id, {"robot": robot, "topic": topic})
+        stats = TopicStats(name, type_name, seq_base=self.wire.first_seq)
+        channel = _Channel(channel_id, leads_with_stamp(type_name), robot, type_name, stats)
         self._channels[key] = channel
         return channel
 
@@ -366,8 +374,9 @@ class LogWriter:
         self.flush()
 
     def stats(self) -> dict[str, TopicStats]:
-        """Per-key accounting (live objects: copy them if another thread reads them)."""
-        return {k: c.stats for k, c in self._channels.items() if c is not None}
+        """Per-channel accounting, by channel name (the key on the bridge wire, the ROS topic
+        on ros2); live objects: copy them if another thread reads them."""
+        return {c.stats.key: c.stats for c in self._channels.values() if c is not None}
 
     def close(self) -> None:
         """Append the accounting record, write index and summary, close the file."""
@@ -410,6 +419,41 @@ def recorded_prefix(metadata: Mapping[str, Mapping[str, str]], first_topic: str)
     return prefix if prefix is not None else first_topic.lstrip("/").split("/", 1)[0]
 
 
+def recorded_wire(metadata: Mapping[str, Mapping[str, str]]) -> Ros2Wire | None:
+    """The ros2 wire a log was recorded on (from its :data:`METADATA_NAME` record), or None
+    for a log of the bridge wire (whose channels are named by their keys)."""
+    meta = metadata.get(METADATA_NAME, {})
+    if meta.get("wire") != "ros2":
+        return None
+    where = (meta.get("namespace", ""), meta.get("domain", "0"))
+    wire = _ROS2_WIRES.get(where)
+    if wire is None:
+        wire = _ROS2_WIRES[where] = Ros2Wire(*where)
+    return wire
+
+
+_ROS2_WIRES: dict[tuple[str, str], Ros2Wire] = {}
+
+
+def recorded_owner_topic(
+    metadata: Mapping[str, Mapping[str, str]], channel_topic: str
+) -> tuple[str, str]:
+    """(robot or ``"world"``, topic) of a recorded channel, on either wire (ValueError if
+    the channel is not one of the run's)."""
+    wire = recorded_wire(metadata)
+    if wire is not None:
+        return wire.parse_topic(channel_topic)
+    return parse_key(recorded_prefix(metadata, channel_topic), channel_topic)
+
+
+def _wire_metadata(wire: Wire) -> dict[str, str]:
+    """What a log records of its wire, so replay can put it back on the same keys."""
+    meta = {"wire": wire.name}
+    if wire.name == "ros2":
+        meta.update(namespace=wire.namespace, domain=str(wire.domain))
+    return meta
+
+
 def seq_from_attachment(attachment: bytes | None) -> int | None:
     """The publisher sequence number of an 8-byte little-endian uint64 attachment."""
     if attachment is None or len(attachment) != _SEQ.size:
@@ -436,11 +480,15 @@ class Recorder:
         session: Any,
         prefix: str = "zencbf",
         metadata: Mapping[str, Any] | None = None,
+        wire: Wire | None = None,
         **writer_options: Any,
     ) -> None:
         self.path = os.fspath(path)
         self.prefix = prefix
-        self._writer = LogWriter(path, prefix=prefix, metadata=metadata, **writer_options)
+        self.wire = wire = wire or BridgeWire(prefix)
+        self._writer = LogWriter(
+            path, prefix=prefix, metadata=metadata, wire=wire, **writer_options
+        )
         self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._snapshot: dict[str, TopicStats] = {}
@@ -467,7 +515,7 @@ class Recorder:
                 )
             )
 
-        self._subscriber = session.declare_subscriber(f"{prefix}/**", on_sample)
+        self._subscriber = session.declare_subscriber(wire.everything_key(), on_sample)
 
     def _run(self) -> None:
         writer = self._writer
@@ -486,7 +534,7 @@ class Recorder:
                     item(writer)
                     continue
                 key, payload, log_time, attachment = item
-                writer.write(key, payload, log_time=log_time, seq=seq_from_attachment(attachment))
+                writer.write(key, payload, log_time=log_time, seq=self.wire.seq_of(attachment))
                 if writer._unflushed == 0:
                     self._publish_stats()
         except BaseException as exc:  # keep the file finalisable and tell the owner

@@ -7,6 +7,11 @@ prefix to another one (``zencbf/r0/pose`` -> ``P/r0/pose``), so a replay can run
 live run. Channels derived by the recorder (``/tf``) are not republished: they were never
 on the wire. Each sample carries the recorded sequence number as its attachment (8-byte
 little-endian uint64), as the original publishers did.
+
+A log recorded on the ros2 wire (channels named ``/tb0/scan``) goes back on rmw_zenoh's
+data keys of its recorded domain and namespace, from a ROS node ``zencbf_replay`` that
+announces a publisher per topic and attaches rmw_zenoh's 33 bytes, numbered from 1 by the
+replaying publisher (``--prefix`` does not apply to it).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from typing import Any
 import zenoh
 
 from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import recorded_prefix, seq_attachment
+from tools.recorder import recorded_prefix, recorded_wire, seq_attachment
 from tools.zenoh_conf import DEFAULT_ENDPOINT, config_from_args
 
 
@@ -50,6 +55,15 @@ def remap_key(key: str, source_prefix: str, target_prefix: str | None) -> str | 
     if target_prefix is None:
         return key
     return target_prefix + key[len(source_prefix) :]
+
+
+def _ros2_key(wire: Any, topic: str) -> str | None:
+    """The rmw_zenoh data key of a recorded ROS topic of the run, None for any other."""
+    try:
+        owner, name = wire.parse_topic(topic)
+    except ValueError:
+        return None
+    return wire.world_key(name) if owner == "world" else wire.robot_key(owner, name)
 
 
 def replay(
@@ -80,6 +94,8 @@ def replay(
     t0: int | None = None
     wall0 = 0.0
     src = source_prefix
+    ros2 = recorded_wire(reader.metadata)
+    ros2_node = ros2.open(session, "zencbf_replay") if ros2 is not None else None
     for channel, msg in reader.raw_messages():
         if stop is not None and stop.is_set():
             result.interrupted = True
@@ -88,7 +104,10 @@ def replay(
             src = recorded_prefix(reader.metadata, channel.topic)
         key = None
         if channel.metadata.get("derived") != "true":
-            key = remap_key(channel.topic, src, prefix)
+            if ros2 is None:
+                key = remap_key(channel.topic, src, prefix)
+            else:
+                key = _ros2_key(ros2, channel.topic)
         if key is None:
             result.skipped_topics.add(channel.topic)
             continue
@@ -104,15 +123,23 @@ def replay(
                 else:
                     sleep(delay)
         publisher = publishers.get(key)
-        if publisher is None:
+        if publisher is None and ros2_node is not None:
+            owner, topic = ros2.parse_topic(channel.topic)
+            publisher = publishers[key] = ros2_node.publisher(owner, topic)
+        elif publisher is None:
             publisher = publishers[key] = session.declare_publisher(key)
-        publisher.put(msg.data, attachment=seq_attachment(msg.sequence))
+        if ros2_node is not None:
+            publisher.put_bytes(msg.data)  # with rmw_zenoh's attachment
+        else:
+            publisher.put(msg.data, attachment=seq_attachment(msg.sequence))
         result.published[key] = result.published.get(key, 0) + 1
         if on_publish is not None:
             on_publish(key, msg.data)
     result.duration_s = monotonic() - wall0 if t0 is not None else 0.0
     for publisher in publishers.values():
         publisher.undeclare()
+    if ros2_node is not None:
+        ros2_node.close()
     result.problems = list(reader.problems)
     return result
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from schemas.wire import add_wire_arguments, make_wire
 from world.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
@@ -74,6 +75,8 @@ class RunConfig:
     log: Path | None = None
     endpoint: str | None = None
     prefix: str = "zencbf"
+    wire: str = "bridge"  # or "ros2" (rmw_zenoh), see schemas.wire
+    namespace: str = ""  # ROS namespace of the ros2 wire
     progress: bool = True
     timeout: float | None = None
     extra_world_args: list[str] = field(default_factory=list)
@@ -150,6 +153,7 @@ class Launcher:
                 "clock": "realtime" if cfg.realtime else "lockstep",
                 "duration": cfg.scenario.duration,
                 "prefix": cfg.prefix,
+                "wire": cfg.wire,
                 "endpoint": self.endpoint,
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                 "robot_params": {
@@ -175,9 +179,12 @@ class Launcher:
 
     def zenoh_args(self, role: str) -> list[str]:
         """How the child of ``role`` reaches the router: endpoint, or its secure config."""
+        wire = ["--prefix", self.cfg.prefix, "--wire", self.cfg.wire]
+        if self.cfg.namespace:
+            wire += ["--namespace", self.cfg.namespace]
         if self.secure is not None:
-            return [*self.secure.zenoh_args(role), "--prefix", self.cfg.prefix]
-        return ["--connect", self.endpoint, "--prefix", self.cfg.prefix]
+            return [*self.secure.zenoh_args(role), *wire]
+        return ["--connect", self.endpoint, *wire]
 
     def monitor_config(self) -> Any:
         """The Zenoh config of the launcher's own progress display."""
@@ -231,8 +238,12 @@ class Launcher:
 class Progress:
     """Shows sim time and robots at goal, from the world's clock and events on Zenoh."""
 
-    def __init__(self, conf: Any, prefix: str, duration: float, n_robots: int) -> None:
+    def __init__(self, conf: Any, prefix: str, duration: float, n_robots: int, wire=None) -> None:
+        """``wire``: a :mod:`schemas.wire` wire (default the bridge layout of ``prefix``)."""
+        from schemas.wire import BridgeWire
+
         self.conf, self.prefix = conf, prefix
+        self.wire = wire or BridgeWire(prefix)
         self.duration, self.n = duration, n_robots
         self.sim_t = 0.0
         self.reached: set[str] = set()
@@ -261,8 +272,8 @@ class Progress:
                     self.reached.add(ev.robot)
 
         with zenoh.open(self.conf) as session:
-            session.declare_subscriber(f"{self.prefix}/world/clock", on_clock)
-            session.declare_subscriber(f"{self.prefix}/world/events", on_event)
+            session.declare_subscriber(self.wire.world_key("clock"), on_clock)
+            session.declare_subscriber(self.wire.world_key("events"), on_event)
             while not self._stop.wait(0.25):
                 self.show()
 
@@ -329,6 +340,7 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
                     cfg.prefix,
                     cfg.scenario.duration,
                     len(cfg.scenario.robots),
+                    make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace),
                 )
                 progress.start()
             failure = None
@@ -459,6 +471,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="per-robot logins and a router ACL: each agent reaches only its own keys",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
+    add_wire_arguments(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -496,6 +509,8 @@ def main(args: argparse.Namespace) -> int:
         log=base.with_suffix(".log"),
         endpoint=args.connect,
         prefix=args.prefix,
+        wire=args.wire,
+        namespace=args.namespace,
         progress=not args.quiet,
         timeout=args.timeout,
         view=args.view,

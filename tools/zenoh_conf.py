@@ -12,6 +12,8 @@ import json
 
 import zenoh
 
+from schemas.wire import add_wire_arguments
+
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 DEFAULT_PREFIX = "zencbf"
 
@@ -44,6 +46,7 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser, *, listen: bool = False
         default=DEFAULT_PREFIX,
         help=f"key prefix of this run (default {DEFAULT_PREFIX!r})",
     )
+    add_wire_arguments(group)  # --wire bridge|ros2, --namespace
 
 
 def make_config(

@@ -40,12 +40,13 @@ import numpy as np
 import zenoh
 
 from schemas import keys
-from schemas.bus import Inbox, Received, SeqPublisher
+from schemas.bus import Inbox, Received
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import PoseEncoder, ScanEncoder
 from schemas.helpers import clock_msg, header, point_msg, point_xy
 from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
 from schemas.peek import peek_filter, peek_twist
+from schemas.wire import BridgeWire, Publisher, Wire, wire_from_args
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 from world.scenario import ROBOT_RADIUS, Polygon, Scenario, ScenarioError, load_scenario
 from world.sim import Sim
@@ -130,7 +131,9 @@ class WorldNode:
         prefix: str = keys.DEFAULT_PREFIX,
         options: WorldOptions | None = None,
         stop: threading.Event | None = None,
+        wire: Wire | None = None,
     ) -> None:
+        """``wire``: the keys and attachments to speak (default the bridge layout of ``prefix``)."""
         self.scenario = scenario
         self.session = session
         self.prefix = prefix
@@ -140,12 +143,14 @@ class WorldNode:
         self.names = scenario.robot_names()
         self.index = {n: i for i, n in enumerate(self.names)}
         self.book = {n: RobotBook() for n in self.names}
-        self._pub: dict[tuple[str, str], SeqPublisher] = {}
+        self.wire = wire or BridgeWire(prefix)
+        self._end = self.wire.open(session, "zencbf_world")
+        self._pub: dict[tuple[str, str], Publisher] = {}
         for n in self.names:
             for topic in ("scan", "pose", "goal"):
-                self._pub[(n, topic)] = SeqPublisher(session, keys.robot_key(prefix, n, topic))
+                self._pub[(n, topic)] = self._end.publisher(n, topic)
         for topic in ("clock", "events", "map"):
-            self._pub[("world", topic)] = SeqPublisher(session, keys.world_key(prefix, topic))
+            self._pub[("world", topic)] = self._end.publisher(keys.WORLD, topic)
         # Commands and filter records are taken in Zenoh's callback threads (under _cond):
         # the loop wakes once per tick, when the last awaited command is in, not once per
         # message. Goals and liveliness change the sim or the waited-for set, so they go
@@ -153,16 +158,20 @@ class WorldNode:
         self._cond = threading.Condition()
         self._stamp: tuple[int, int] | None = None  # the tick whose commands are awaited
         self._pending: set[str] = set()
-        # "<prefix>/<robot>" -> robot, to find a message's robot without parsing its key
-        self._robot_at = {keys.robot_key(prefix, n, "goal")[: -len("/goal")]: n for n in self.names}
+        # key -> robot, to find a message's robot without parsing its key
+        self._robot_at = {
+            self.wire.robot_key(n, t): n for n in self.names for t in ("goal", "cmd_vel", "filter")
+        }
         self.inbox = Inbox()
-        self.inbox.subscribe(session, keys.all_robots_key(prefix, "goal"), "goal", wake=self._wake)
+        self.inbox.subscribe(session, self.wire.all_robots_key("goal"), "goal", wake=self._wake)
+        self._end.announce_all("goal", self.names)
         self._subs = [
-            session.declare_subscriber(keys.all_robots_key(prefix, topic), self._taker(tag))
+            self._end.subscribe_all(topic, self.names, self._taker(tag))
             for topic, tag in (("cmd_vel", "cmd"), ("filter", "filter"))
         ]
+        self._agent_tokens: dict[str, set[str]] = {}  # robot -> its agents' live token keys
         self._liveliness = session.liveliness().declare_subscriber(
-            keys.agent_token_key(prefix, "*"), self._on_liveliness, history=True
+            self.wire.agents_token_expr, self._on_liveliness, history=True
         )
         self._cmds = np.zeros((len(self.names), 2))
         self._event_log: list[dict] = []
@@ -193,9 +202,22 @@ class WorldNode:
     # ---- inputs ---------------------------------------------------------------------
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
-        robot = str(sample.key_expr).split("/")[-2]
-        tag = "alive" if sample.kind == zenoh.SampleKind.PUT else "lost"
-        self.inbox.put(Received(tag, str(sample.key_expr), robot.encode(), None))
+        key = str(sample.key_expr)
+        robot = self.wire.agent_of_token(key)
+        if robot is None:
+            return
+        # A robot is live while any token of its agent is (on the ros2 wire a restarted
+        # agent's token has a new key, and the old one may be seen to go after it came).
+        held = self._agent_tokens.setdefault(robot, set())
+        was = bool(held)
+        if sample.kind == zenoh.SampleKind.PUT:
+            held.add(key)
+        else:
+            held.discard(key)
+        if bool(held) == was:
+            return
+        tag = "alive" if held else "lost"
+        self.inbox.put(Received(tag, key, robot.encode(), None))
         self._wake()
 
     def _wake(self) -> None:
@@ -229,8 +251,8 @@ class WorldNode:
             print(f"world: {message} (further ones are counted, not printed)", file=sys.stderr)
 
     def _robot_of(self, item: Received) -> str | None:
-        """The robot of ``<prefix>/<robot>/<topic>`` (a dict look-up: no parsing per message)."""
-        return self._robot_at.get(item.key.rpartition("/")[0])
+        """The robot whose goal, command or record ``item`` is (a dict look-up of its key)."""
+        return self._robot_at.get(item.key)
 
     def _handle(self, item: Received, stamp: tuple[int, int] | None) -> str | None:
         """Apply one input; return the robot name when it is a command answering ``stamp``."""
@@ -673,7 +695,8 @@ def main(args: argparse.Namespace) -> int:
         stop_at_goal=not args.run_to_end,
     )
     with zenoh.open(config_from_args(args)) as session:
-        node = WorldNode(scenario, session, prefix=args.prefix, options=options, stop=stop)
+        wire = wire_from_args(args)
+        node = WorldNode(scenario, session, options=options, stop=stop, wire=wire)
         gc.collect()  # start-up's objects live as long as the process: not collected again
         gc.freeze()
         summary = node.run()

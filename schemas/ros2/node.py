@@ -86,17 +86,37 @@ class Ros2Publisher:
 
 
 class Ros2Node:
-    """A ROS node ``namespace``/``name`` in ``domain`` on ``session`` (its NN token held)."""
+    """A ROS node ``namespace``/``name`` in ``domain`` on ``session``.
+
+    It holds its NN token from the start, or with ``announce=False`` from :meth:`announce`
+    on (an agent announces itself once its subscriptions exist: its token is what tells
+    the world it is ready).
+    """
 
     def __init__(
-        self, session: zenoh.Session, name: str, namespace: str = "/", *, domain: int = 0
+        self,
+        session: zenoh.Session,
+        name: str,
+        namespace: str = "/",
+        *,
+        domain: int = 0,
+        announce: bool = True,
     ) -> None:
         self.session = session
         self.name, self.namespace, self.domain = name, namespace, domain
         self.zid = str(session.info.zid())
         self.nid = _next_id(self.zid)
         self.token_key = node_token(domain, self.zid, self.nid, namespace, name)
-        self._tokens = [session.liveliness().declare_token(self.token_key)]
+        self._tokens: list[Any] = []
+        self._announced = False
+        if announce:
+            self.announce()
+
+    def announce(self) -> None:
+        """Declare the node's NN token (once)."""
+        if not self._announced:
+            self._announced = True
+            self._tokens.append(self.session.liveliness().declare_token(self.token_key))
 
     def endpoint_token(self, kind: str, topic: str, type_name: str, qos: Qos = DEFAULT_QOS) -> str:
         """The token key of a new endpoint of this node (a fresh entity id)."""

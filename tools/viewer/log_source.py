@@ -39,8 +39,7 @@ def load_log(path: str | os.PathLike[str]) -> LoadedLog:
     ValueError (saying what the file holds) when it has no zencbf pose at all.
     """
     from schemas import codec
-    from schemas.keys import parse_key
-    from tools.recorder import recorded_prefix
+    from tools.recorder import recorded_owner_topic, recorded_prefix
 
     reader = LogReader(path)
     state = RunState()
@@ -53,7 +52,7 @@ def load_log(path: str | os.PathLike[str]) -> LoadedLog:
         if schema_name not in VIEWED_TYPES:
             continue
         try:
-            owner, kind = parse_key(prefix, topic)
+            owner, kind = recorded_owner_topic(reader.metadata, topic)
             msg = codec.decode(schema_name, data)
         except Exception:  # a foreign key or a malformed payload: count it, go on
             state.undecodable += 1
