@@ -2,7 +2,7 @@
 
 A regression in the default filter fails the build here: every run of the slice (the
 8-robot swap with three seeds, one random trap, the paper's trap) must reach every goal
-with no contact.
+with no contact, on each wire (the bridge layout and rmw_zenoh's).
 """
 
 from __future__ import annotations
@@ -18,11 +18,20 @@ from tools.suite import QUICK_PLAN
 pytestmark = pytest.mark.stack
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
+@pytest.fixture(scope="module", params=["bridge", "ros2"])
+def quick(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("quick") / "quick.json"
     proc = subprocess.run(
-        [sys.executable, "-m", "tools.suite", "--quick", "--json", str(out)],
+        [
+            sys.executable,
+            "-m",
+            "tools.suite",
+            "--quick",
+            "--json",
+            str(out),
+            "--wire",
+            request.param,
+        ],
         capture_output=True,
         text=True,
         timeout=600,

@@ -154,8 +154,11 @@ class Observer:
     docs/suite.md, "What the world could compute").
     """
 
-    def __init__(self, endpoint: str, prefix: str) -> None:
+    def __init__(self, endpoint: str, prefix: str, wire: str = "bridge") -> None:
+        from schemas.wire import make_wire
+
         self.endpoint, self.prefix = endpoint, prefix
+        self.wire = make_wire(wire, prefix=prefix)
         self.robots: dict[str, RobotSeries] = {}
         self.bad = 0
         self._session: Any = None
@@ -170,13 +173,12 @@ class Observer:
         """Connect to the run's router and subscribe (before the run starts)."""
         import zenoh
 
-        from schemas import keys
         from tools.zenoh_conf import make_config
 
         def on(reader: Callable[[bytes], tuple], store: Callable[[RobotSeries, tuple], None]):
             def callback(sample: zenoh.Sample) -> None:
                 try:
-                    robot = keys.parse_key(self.prefix, str(sample.key_expr))[0]
+                    robot = self.wire.parse_key(str(sample.key_expr))[0]
                     fields = reader(sample.payload.to_bytes())
                 except (ValueError, struct.error):
                     self.bad += 1
@@ -201,7 +203,7 @@ class Observer:
             ("filter", filter_fields, store_filter),
             ("pose", pose_fields, store_pose),
         ):
-            key = keys.all_robots_key(self.prefix, topic)
+            key = self.wire.all_robots_key(topic)
             self._session.declare_subscriber(key, on(reader, store))
 
     def close(self) -> None:
@@ -644,12 +646,12 @@ def stop_process(proc: subprocess.Popen, *, grace: float = 3.0) -> None:
         proc.wait()
 
 
-def execute(spec: RunSpec, *, observe: bool = True) -> dict:
+def execute(spec: RunSpec, *, observe: bool = True, wire: str = "bridge") -> dict:
     """Run ``spec`` through the real stack; return its result record (JSON-ready).
 
     With ``observe`` the suite starts the run's router itself and watches every
     robot's poses and filter records (:class:`Observer`) for the metrics the
-    world's summary lacks.
+    world's summary lacks. ``wire``: ``"bridge"`` or ``"ros2"`` (see :mod:`schemas.wire`).
     """
     from tools.run import RunConfig, run_scenario
 
@@ -662,13 +664,18 @@ def execute(spec: RunSpec, *, observe: bool = True) -> dict:
         if observe:
             router, endpoint = start_router()
         if router is not None and endpoint is not None:
-            observer = Observer(endpoint, prefix)
+            observer = Observer(endpoint, prefix, wire)
             observer.open()
         else:
             endpoint = None  # unobserved: the launcher starts its own router
         code, summary = run_scenario(
             RunConfig(
-                scenario=scenario, progress=False, record=None, endpoint=endpoint, prefix=prefix
+                scenario=scenario,
+                progress=False,
+                record=None,
+                endpoint=endpoint,
+                prefix=prefix,
+                wire=wire,
             )
         )
     finally:
@@ -718,6 +725,7 @@ def run_suite(
     observe: bool = True,
     on_result: Callable[[int, dict], None] | None = None,
     progress: ProgressBar | None = None,
+    wire: str = "bridge",
 ) -> tuple[list[dict], bool]:
     """Run ``specs`` (``jobs`` at a time); return (results in plan order, interrupted)."""
     results: dict[int, dict] = {}
@@ -735,7 +743,7 @@ def run_suite(
             for i, spec in enumerate(specs):
                 if progress is not None:
                     progress.began(spec.label)
-                result = execute(spec, observe=observe)
+                result = execute(spec, observe=observe, wire=wire)
                 if result["exit_code"] == 130:
                     interrupted = True
                     break
@@ -748,7 +756,9 @@ def run_suite(
 
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(execute, s, observe=observe): i for i, s in enumerate(specs)}
+            futures = {
+                pool.submit(execute, s, observe=observe, wire=wire): i for i, s in enumerate(specs)
+            }
             try:
                 for fut in cf.as_completed(futures):
                     result = fut.result()
@@ -807,6 +817,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "from the world's summary only, if it has them)",
     )
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
+    parser.add_argument(
+        "--wire", choices=("bridge", "ros2"), default="bridge", help="see `zencbf run --help`"
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -845,6 +858,7 @@ def main(args: argparse.Namespace) -> int:
         "command": "zencbf suite " + " ".join(_argv_of(args)),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": machine(),
+        "wire": args.wire,
         "variants": variants,
         "families": dict(families),
         "runs_total": len(specs),
@@ -864,7 +878,12 @@ def main(args: argparse.Namespace) -> int:
     bar.start()
     try:
         results, interrupted = run_suite(
-            specs, jobs=args.jobs, observe=not args.no_observe, on_result=on_result, progress=bar
+            specs,
+            jobs=args.jobs,
+            observe=not args.no_observe,
+            on_result=on_result,
+            progress=bar,
+            wire=args.wire,
         )
     finally:
         bar.stop()

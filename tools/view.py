@@ -22,6 +22,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from schemas.wire import wire_from_args
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
 
 
@@ -119,7 +120,8 @@ def main(args: argparse.Namespace) -> int:
     endpoints = ", ".join(args.connect or ["tcp/127.0.0.1:7447"])
     print(f"viewer: connecting to {endpoints} (waits until a router answers)", file=sys.stderr)
     waiting = server.gui.add_markdown(f"waiting for a Zenoh router at `{endpoints}` ...")
-    with zenoh.open(conf) as session, LiveSource(session, args.prefix) as live:
+    wire = wire_from_args(args)
+    with zenoh.open(conf) as session, LiveSource(session, args.prefix, wire=wire) as live:
         waiting.remove()
         viewer = Viewer(
             server,

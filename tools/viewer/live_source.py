@@ -33,9 +33,17 @@ class LiveSource:
     Use as a context manager, or call :meth:`start` and :meth:`close`.
     """
 
-    def __init__(self, session: Any, prefix: str, *, rate_hz: float = 20.0) -> None:
+    def __init__(
+        self, session: Any, prefix: str, *, rate_hz: float = 20.0, wire: Any = None
+    ) -> None:
+        """``wire``: a :mod:`schemas.wire` wire to watch (default the bridge layout of
+        ``prefix``)."""
+        from schemas.wire import BridgeWire
+
         self.session = session
         self.prefix = keys.validate_prefix(prefix)
+        self.wire = wire or BridgeWire(prefix)
+        self._end: Any = None
         self.rate_hz = rate_hz
         self.state = RunState(keep_heavy=2)
         self._latest: dict[str, tuple[str, str, bytes]] = {}
@@ -58,14 +66,22 @@ class LiveSource:
     def start(self) -> None:
         head = self.prefix + "/"
 
+        bridge = self.wire.name == "bridge"
+
         def on_sample(sample: Any) -> None:
             key = str(sample.key_expr)
-            if not key.startswith(head):
-                return
-            parts = key[len(head) :].split("/")
-            if len(parts) != 2:
-                return
-            owner, topic = parts
+            if bridge:
+                if not key.startswith(head):
+                    return
+                parts = key[len(head) :].split("/")
+                if len(parts) != 2:
+                    return
+                owner, topic = parts
+            else:
+                try:
+                    owner, topic = self.wire.parse_key(key)
+                except ValueError:
+                    return
             if topic not in LATEST_ONLY and topic not in EVERY:
                 return
             item = (owner, topic, sample.payload.to_bytes())
@@ -82,8 +98,8 @@ class LiveSource:
 
     def key_exprs(self) -> list[str]:
         """The key expressions subscribed to: the robot topics and world topics shown."""
-        robot = [keys.all_robots_key(self.prefix, t) for t in ("pose", "scan", "filter", "goal")]
-        world = [keys.world_key(self.prefix, t) for t in ("clock", "map", "events")]
+        robot = [self.wire.all_robots_key(t) for t in ("pose", "scan", "filter", "goal")]
+        world = [self.wire.world_key(t) for t in ("clock", "map", "events")]
         return robot + world
 
     def _run(self) -> None:
@@ -117,7 +133,11 @@ class LiveSource:
         The world adopts it (and republishes it); the robot's agent drives there.
         """
         pub = self._goal_pubs.get(robot)
-        if pub is None:
+        if pub is None and self.wire.name != "bridge":
+            if self._end is None:
+                self._end = self.wire.open(self.session, "zencbf_viewer")
+            pub = self._goal_pubs[robot] = self._end.publisher(robot, "goal")
+        elif pub is None:
             pub = self._goal_pubs[robot] = SeqPublisher(
                 self.session, keys.robot_key(self.prefix, robot, "goal")
             )
