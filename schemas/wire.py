@@ -300,6 +300,11 @@ class Ros2Wire:
             return None
         return robot
 
+    def node_tokens_expr(self, node: str, *, robot: str | None = None) -> str:
+        """Every graph token (NN, MP, MS) of a zencbf node, whatever its session: for ACLs."""
+        ns = self.robot_namespace(robot) if robot else (self._ns or "/")
+        return f"{graph.ADMIN_SPACE}/{self.domain}/*/*/*/*/%/{graph.mangle(ns)}/{node}/**"
+
     def open(self, session: zenoh.Session, node: str, *, robot: str | None = None) -> _Ros2End:
         """``node`` in the run's namespace, or in ``robot``'s (``/<ns>/<robot>``)."""
         ns = self.robot_namespace(robot) if robot else (self._ns or "/")

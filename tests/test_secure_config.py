@@ -154,3 +154,34 @@ def test_tls_needs_tls_endpoints(tmp_path: Path) -> None:
     tls = TlsFiles(tmp_path / "ca.pem", tmp_path / "c.pem", tmp_path / "k.pem")
     with pytest.raises(ValueError, match="tls/"):
         SecureRun.create(ROBOTS, tmp_path / "s", listen="tcp/127.0.0.1:7447", tls=tls)
+
+
+def test_on_the_ros2_wire_an_agent_reaches_only_its_own_topics_and_node_tokens(
+    tmp_path: Path,
+) -> None:
+    from schemas.wire import Ros2Wire
+
+    sec = SecureRun.create(ROBOTS, tmp_path / "s", listen="tcp/127.0.0.1:7999", wire="ros2")
+    w = Ros2Wire()
+    key = w.robot_key
+    expected = (
+        g(INGRESS, "put", key("tb2", "cmd_vel"), key("tb2", "filter"))
+        | g(INGRESS, "declare_subscriber", *(key("tb2", t) for t in ("scan", "pose", "goal")))
+        | g(EGRESS, "put", *(key("tb2", t) for t in ("scan", "pose", "goal")))
+        | g(
+            EGRESS,
+            "declare_subscriber",
+            w.all_robots_key("cmd_vel"),
+            w.all_robots_key("filter"),
+            key("tb2", "cmd_vel"),
+            key("tb2", "filter"),
+        )
+        | g(INGRESS, "liveliness_token", "@ros2_lv/0/*/*/*/*/%/%tb2/zencbf_agent/**")
+    )
+    grants = grants_of(sec.acl())
+    assert grants["agent-tb2"] == expected
+    world = grants["world"]
+    assert Grant(INGRESS, "put", w.world_key("clock")) in world
+    assert Grant(INGRESS, "liveliness_token", "@ros2_lv/0/*/*/*/*/%/%/zencbf_world/**") in world
+    assert Grant(INGRESS, "declare_liveliness_subscriber", w.agents_token_expr) in world
+    assert not any(k.key_expr.startswith(P + "/") for gs in grants.values() for k in gs)

@@ -3,7 +3,8 @@
 Router, recorder, world and one agent per robot are separate OS processes started
 with ``--zenoh-config`` files from :class:`tools.secure.SecureRun`; the run must
 finish as it does without access control, so the ACL lets every legitimate message
-through (liveliness, matching status, observations, commands, the recording).
+through (liveliness, matching status, observations, commands, the recording), on
+each wire (on ros2 also every process's graph tokens).
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ from world.scenario import load_scenario
 pytestmark = pytest.mark.stack
 
 
-def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -> None:
+@pytest.mark.parametrize("wire", ["bridge", "ros2"])
+def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path, wire) -> None:
     scenario = load_scenario("headon2")
-    sec = SecureRun.create(scenario, tmp_path / "sec", listen=f"tcp/127.0.0.1:{free_port()}")
+    listen = f"tcp/127.0.0.1:{free_port()}"
+    sec = SecureRun.create(scenario, tmp_path / "sec", listen=listen, wire=wire)
     scenario_file = tmp_path / "headon2.toml"
     scenario_file.write_text(scenario.source_text)
     summary, record = tmp_path / "summary.json", tmp_path / "run.mcap"
@@ -36,7 +39,7 @@ def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -
         procs.append(
             spawn(
                 *("record", "-o", str(record), "--scenario", str(scenario_file), "--quiet"),
-                *("--zenoh-config", str(conf("recorder"))),
+                *("--zenoh-config", str(conf("recorder")), "--wire", wire),
                 log=tmp_path / "recorder.log",
             )
         )
@@ -44,13 +47,13 @@ def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -
             procs.append(
                 spawn(
                     *("agent", "--robot", r, "--scenario", str(scenario_file)),
-                    *("--zenoh-config", str(conf(f"agent:{r}"))),
+                    *("--zenoh-config", str(conf(f"agent:{r}")), "--wire", wire),
                     log=tmp_path / f"agent-{r}.log",
                 )
             )
         world = spawn(
             *("world", str(scenario_file), "--summary", str(summary)),
-            *("--zenoh-config", str(conf("world")), "--wait-agents", "60"),
+            *("--zenoh-config", str(conf("world")), "--wait-agents", "60", "--wire", wire),
             log=tmp_path / "world.log",
         )
         procs.append(world)
@@ -63,7 +66,10 @@ def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path) -
     assert result["contacts"] == 0
     with record.open("rb") as f:
         topics = {channel.topic for _, channel, _ in make_reader(f).iter_messages()}
+    name, clock = (
+        ("/{r}/{t}", "/clock") if wire == "ros2" else ("zencbf/{r}/{t}", "zencbf/world/clock")
+    )
     expected = {
-        f"zencbf/{r}/{t}" for r in scenario.robot_names() for t in ("scan", "pose", "cmd_vel")
+        name.format(r=r, t=t) for r in scenario.robot_names() for t in ("scan", "pose", "cmd_vel")
     }
-    assert expected | {"zencbf/world/clock"} <= topics
+    assert expected | {clock} <= topics

@@ -108,7 +108,12 @@ class Launcher:
 
             # Per-run logins and an ACL from the scenario; deleted with the run's directory.
             self.secure = SecureRun.create(
-                cfg.scenario, workdir / "secure", listen=self.endpoint, prefix=cfg.prefix
+                cfg.scenario,
+                workdir / "secure",
+                listen=self.endpoint,
+                prefix=cfg.prefix,
+                wire=cfg.wire,
+                namespace=cfg.namespace,
             )
         log_path = cfg.log or workdir / "run.log"
         self.log = open(log_path, "ab", buffering=0)  # noqa: SIM115 - closed in close()

@@ -22,6 +22,12 @@ user, ``ingress`` = from that process to the router, ``egress`` = from the route
 * ``viewer`` subscribes to ``<p>/**`` and puts robot goals;
 * ``monitor`` (``zencbf run``'s progress line) subscribes to ``<p>/world/**``.
 
+On the ros2 wire (:mod:`schemas.wire`) the same roles hold on rmw_zenoh's keys (the
+run-wide ones are ``/clock``, ``/tf``, ``/zencbf/events|map``), and each process may
+declare only its own node's graph tokens (``@ros2_lv/<domain>/*/*/*/*/%/<ns>/<node>/**``:
+an agent those of ``/<robot>/zencbf_agent``); the world subscribes to the agents' node
+tokens, which are their liveliness.
+
 A Zenoh client sends a put to the router only when it knows of a matching
 subscriber there (its publisher's matching status), and the router's ACL matches a
 declaration's key expression by *inclusion*: a process learns of a subscriber
@@ -102,34 +108,44 @@ def username(role: str) -> str:
 
 
 def role_grants(
-    robots: Sequence[str], *, prefix: str = keys.DEFAULT_PREFIX
+    robots: Sequence[str], *, prefix: str = keys.DEFAULT_PREFIX, wire: Any = None
 ) -> dict[str, set[Grant]]:
     """What each role of a run may do at the router: role -> set of :class:`Grant`.
 
     Everything not granted is denied (the ACL's default permission is ``deny``).
+    ``wire``: a :mod:`schemas.wire` wire (default the bridge layout of ``prefix``).
     """
+    from schemas.wire import BridgeWire
+
     p = keys.validate_prefix(prefix)
+    wire = wire or BridgeWire(p)
     robots = [keys.validate_robot_name(r) for r in robots]
-    everything = keys.everything_key(p)
-    world_all = f"{p}/{keys.WORLD}/**"
+    everything = wire.everything_key()
+    ros2 = wire.name == "ros2"
+    world_all = [wire.world_key(t) for t in keys.WORLD_TOPICS] if ros2 else [f"{p}/{keys.WORLD}/**"]
 
     def grants(flow: str, message: str, key_exprs: Iterable[str]) -> set[Grant]:
         return {Grant(flow, message, k) for k in key_exprs}
 
     def per_robot(topics: Iterable[str]) -> list[str]:
-        return [keys.robot_key(p, r, t) for r in robots for t in topics]
+        return [wire.robot_key(r, t) for r in robots for t in topics]
 
-    wildcard = {t: keys.all_robots_key(p, t) for t in keys.ROBOT_TOPICS}
+    def agent_token(robot: str) -> str:
+        if ros2:
+            return wire.node_tokens_expr("zencbf_agent", robot=robot)
+        return keys.agent_token_key(p, robot)
+
+    wildcard = {t: wire.all_robots_key(t) for t in keys.ROBOT_TOPICS}
     world_subs = [wildcard["cmd_vel"], wildcard["goal"], wildcard["filter"]]
     out: dict[str, set[Grant]] = {
         "world": (
-            grants(INGRESS, PUT, [*per_robot(_OBSERVATIONS), world_all])
+            grants(INGRESS, PUT, [*per_robot(_OBSERVATIONS), *world_all])
             | grants(INGRESS, DECLARE_SUBSCRIBER, world_subs)
             | grants(EGRESS, PUT, per_robot(("cmd_vel", "goal", "filter")))
             # the world publishes to everyone's subscriptions (agents, recorder, viewer)
             | grants(EGRESS, DECLARE_SUBSCRIBER, [everything])
-            | grants(INGRESS, DECLARE_LIVELINESS_SUBSCRIBER, [keys.agent_token_key(p, "*")])
-            | grants(EGRESS, LIVELINESS_TOKEN, [keys.agent_token_key(p, r) for r in robots])
+            | grants(INGRESS, DECLARE_LIVELINESS_SUBSCRIBER, [wire.agents_token_expr])
+            | grants(EGRESS, LIVELINESS_TOKEN, [agent_token(r) for r in robots])
         ),
         "recorder": grants(INGRESS, DECLARE_SUBSCRIBER, [everything])
         | grants(EGRESS, PUT, [everything]),
@@ -139,12 +155,14 @@ def role_grants(
             | grants(INGRESS, PUT, per_robot(("goal",)))
             | grants(EGRESS, DECLARE_SUBSCRIBER, [wildcard["goal"], *per_robot(("goal",))])
         ),
-        "monitor": grants(INGRESS, DECLARE_SUBSCRIBER, [world_all])
-        | grants(EGRESS, PUT, [world_all]),
+        "monitor": grants(INGRESS, DECLARE_SUBSCRIBER, world_all) | grants(EGRESS, PUT, world_all),
     }
+    if ros2:  # each process declares its own node's graph tokens
+        out["world"] |= grants(INGRESS, LIVELINESS_TOKEN, [wire.node_tokens_expr("zencbf_world")])
+        out["viewer"] |= grants(INGRESS, LIVELINESS_TOKEN, [wire.node_tokens_expr("zencbf_viewer")])
     for r in robots:
-        own_obs = [keys.robot_key(p, r, t) for t in _OBSERVATIONS]
-        own_cmd = [keys.robot_key(p, r, t) for t in _COMMANDS]
+        own_obs = [wire.robot_key(r, t) for t in _OBSERVATIONS]
+        own_cmd = [wire.robot_key(r, t) for t in _COMMANDS]
         out[f"agent:{r}"] = (
             grants(INGRESS, PUT, own_cmd)
             | grants(INGRESS, DECLARE_SUBSCRIBER, own_obs)
@@ -152,7 +170,7 @@ def role_grants(
             | grants(
                 EGRESS, DECLARE_SUBSCRIBER, [wildcard["cmd_vel"], wildcard["filter"], *own_cmd]
             )
-            | grants(INGRESS, LIVELINESS_TOKEN, [keys.agent_token_key(p, r)])
+            | grants(INGRESS, LIVELINESS_TOKEN, [agent_token(r)])
         )
     return out
 
@@ -248,6 +266,8 @@ class SecureRun:
     robots: list[str]
     passwords: dict[str, str]
     tls: TlsFiles | None = None
+    wire: str = "bridge"
+    namespace: str = ""
 
     @classmethod
     def create(
@@ -259,6 +279,8 @@ class SecureRun:
         connect: str | Sequence[str] | None = None,
         prefix: str = keys.DEFAULT_PREFIX,
         tls: TlsFiles | None = None,
+        wire: str = "bridge",
+        namespace: str = "",
     ) -> SecureRun:
         """Generate fresh passwords and write every file for ``scenario``'s robots.
 
@@ -267,6 +289,7 @@ class SecureRun:
         endpoint(s); ``connect``: what clients dial (default: ``listen``; give it when
         the router listens on ``0.0.0.0`` or clients reach it by another name).
         ``tls``: a user-supplied certificate; the endpoints must then be ``tls/...``.
+        ``wire``, ``namespace``: the wire the run speaks (``"bridge"`` or ``"ros2"``).
         """
         robots = (
             list(scenario.robot_names()) if hasattr(scenario, "robot_names") else list(scenario)
@@ -295,6 +318,8 @@ class SecureRun:
             robots=robots,
             passwords={role: secrets.token_urlsafe(24) for role in role_names(robots)},
             tls=tls,
+            wire=wire,
+            namespace=namespace,
         )
         run.write()
         return run
@@ -340,7 +365,10 @@ class SecureRun:
 
     def acl(self) -> dict[str, Any]:
         """The router's ``access_control`` section."""
-        return access_control(role_grants(self.robots, prefix=self.prefix))
+        from schemas.wire import make_wire
+
+        wire = make_wire(self.wire, prefix=self.prefix, namespace=self.namespace)
+        return access_control(role_grants(self.robots, prefix=self.prefix, wire=wire))
 
     def router_config(self) -> dict[str, Any]:
         """The router's Zenoh config (what ``router.json5`` holds)."""
