@@ -366,6 +366,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         keys.validate_robot_name(args.robot)
         params, rays, rng, delay = params_from_args(args)
+        wire = wire_from_args(args)
     except (ParamError, ValueError, KeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -384,7 +385,7 @@ def main(args: argparse.Namespace) -> int:
             world_timeout=args.world_timeout,
             scan_delay=delay,
             stop=stop,
-            wire=wire_from_args(args),
+            wire=wire,
         )
         # What start-up made lives as long as the process: the collector need not look at it
         # again (its full passes over numpy, zenoh and osqp objects cost steps).

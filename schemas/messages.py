@@ -292,3 +292,41 @@ class StaticMap:
     robot_names: list[str] = field(default_factory=list)
     robot_goals: np.ndarray = _f64()
     robot_radius: float = 0.0
+
+
+# --- the poses real robots publish (see schemas.ros2.interfaces) ---------------------------
+
+
+@message("geometry_msgs/msg/Pose2D")
+class Pose2D:
+    """A planar pose: ``x``, ``y`` (m) and heading ``theta`` (rad); no stamp, no frame."""
+
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+
+
+@message("geometry_msgs/msg/PoseWithCovariance")
+class PoseWithCovariance:
+    """A pose and its 6x6 covariance, row-major float64 (36,) (x, y, z, rot x, y, z)."""
+
+    pose: Pose = field(default_factory=Pose)
+    covariance: np.ndarray = _f64(36)
+
+
+@message("geometry_msgs/msg/TwistWithCovariance")
+class TwistWithCovariance:
+    """A velocity and its 6x6 covariance, row-major float64 (36,)."""
+
+    twist: Twist = field(default_factory=Twist)
+    covariance: np.ndarray = _f64(36)
+
+
+@message("nav_msgs/msg/Odometry")
+class Odometry:
+    """A robot's pose in ``header.frame_id`` and its velocity in ``child_frame_id``."""
+
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)

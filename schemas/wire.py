@@ -187,18 +187,40 @@ class Ros2Wire:
 
     ``namespace``: an optional ROS namespace (``"lab"`` or ``"/lab"``) in front of every
     topic; ``domain``: the ROS domain id (default ``$ROS_DOMAIN_ID``, else 0).
+    ``interfaces``: robot -> :class:`schemas.ros2.interfaces.RobotInterface`, the topic
+    names and message types of robots that speak other than zencbf (see that module);
+    their samples are converted on the way in and out, so agents do not see the difference.
     """
 
     name = "ros2"
     first_seq = 1
 
-    def __init__(self, namespace: str = "", domain: int | str | None = None) -> None:
+    def __init__(
+        self,
+        namespace: str = "",
+        domain: int | str | None = None,
+        *,
+        interfaces: dict[str, Any] | None = None,
+    ) -> None:
         self.domain = names.domain_id(domain)
         self.namespace = names.join_name(namespace) if namespace.strip("/") else "/"
         self._ns = "" if self.namespace == "/" else self.namespace
+        self.interfaces = dict(interfaces or {})
         self._by_topic: dict[str, tuple[str, str]] = {}
         for topic in keys.WORLD_TOPICS:
             self._by_topic[self.topic_name(keys.WORLD, topic)] = (keys.WORLD, topic)
+        for robot, iface in self.interfaces.items():
+            for topic, ep in iface.endpoints.items():
+                self._by_topic[ep.topic] = (robot, topic)
+
+    def _endpoint(self, robot: str, topic: str) -> Any:
+        iface = self.interfaces.get(robot)
+        return None if iface is None else iface.endpoints.get(topic)
+
+    def type_of(self, owner: str, topic: str) -> str:
+        """The message type ``owner``'s ``topic`` travels as (its interface's, or zencbf's)."""
+        ep = self._endpoint(owner, topic)
+        return ep.type_name if ep is not None else keys.message_type_for_topic(topic)
 
     # names
 
@@ -213,6 +235,9 @@ class Ros2Wire:
                 return names.join_name(self._ns, topic)
             return names.join_name(self._ns, ZENCBF_NS, topic)
         keys.validate_robot_name(owner)
+        ep = self._endpoint(owner, topic)
+        if ep is not None:
+            return ep.topic
         if topic not in keys.ROBOT_TOPICS:
             raise ValueError(
                 f"{topic!r} is not a robot topic; robot topics: {', '.join(keys.ROBOT_TOPICS)}"
@@ -228,7 +253,7 @@ class Ros2Wire:
     def robot_key(self, robot: str, topic: str) -> str:
         keys.validate_robot_name(robot)
         return names.data_key(
-            self.domain, self.topic_name(robot, topic), keys.message_type_for_topic(topic)
+            self.domain, self.topic_name(robot, topic), self.type_of(robot, topic)
         )
 
     def world_key(self, topic: str) -> str:
@@ -253,7 +278,7 @@ class Ros2Wire:
         if dom != self.domain:
             raise ValueError(f"key {key!r} is in ROS domain {dom}, not {self.domain}")
         found = self.parse_topic(topic_name)
-        want = keys.message_type_for_topic(found[1])
+        want = self.type_of(*found)
         if (type_name, hash_) != (want, _hash(want)):
             raise ValueError(
                 f"key {key!r} carries {type_name} {hash_}; {topic_name} is {want} {_hash(want)}"
@@ -313,6 +338,82 @@ class Ros2Wire:
         return _Ros2End(self, Ros2Node(session, node, ns, domain=self.domain, announce=announce))
 
 
+def _converter_in(topic: str, type_name: str) -> Callable[[bytes], bytes]:
+    from schemas.ros2 import interfaces
+
+    if topic == "pose":
+        return lambda b: interfaces.pose_to_own(type_name, b)
+    raise ValueError(f"cannot receive {topic} as {type_name}: no converter")
+
+
+def _converter_out(topic: str, type_name: str) -> Callable[[bytes], bytes]:
+    from schemas.ros2 import interfaces
+
+    if topic == "cmd_vel":
+        return lambda b: interfaces.cmd_from_own(type_name, b)
+    if topic == "pose":
+        return lambda b: interfaces.pose_from_own(type_name, b)
+    raise ValueError(f"cannot send {topic} as {type_name}: no converter")
+
+
+class _Payload:
+    __slots__ = ("_data",)
+
+    def __init__(self, data: bytes) -> None:
+        self._data = data
+
+    def to_bytes(self) -> bytes:
+        return self._data
+
+
+class _ConvertedSample:
+    """What a converting subscription hands on: the sample with its payload converted."""
+
+    __slots__ = ("key_expr", "attachment", "kind", "payload")
+
+    def __init__(self, sample: zenoh.Sample, data: bytes) -> None:
+        self.key_expr, self.attachment, self.kind = sample.key_expr, sample.attachment, sample.kind
+        self.payload = _Payload(data)
+
+
+def _converting_callback(
+    convert: Callable[[bytes], bytes], callback: Callable[[Any], None]
+) -> Callable[[zenoh.Sample], None]:
+    def on_sample(sample: zenoh.Sample) -> None:
+        try:
+            data = convert(sample.payload.to_bytes())
+        except ValueError:  # DecodeError included: handed on as received, refused there
+            data = sample.payload.to_bytes()
+        callback(_ConvertedSample(sample, data))
+
+    return on_sample
+
+
+class _Converting:
+    """A publisher that converts zencbf's own bytes to the robot's type before sending."""
+
+    def __init__(self, pub: Any, convert: Callable[[bytes], bytes], encoder) -> None:
+        self._pub, self._convert, self._encode = pub, convert, encoder
+        self.key = pub.key
+
+    @property
+    def seq(self) -> int:
+        return self._pub.seq
+
+    def put(self, msg: Any) -> None:
+        self._pub.put_bytes(self._convert(self._encode(msg)))
+
+    def put_bytes(self, data: bytes) -> None:
+        self._pub.put_bytes(self._convert(data))
+
+    @property
+    def matched(self) -> bool:
+        return self._pub.matched
+
+    def undeclare(self) -> None:
+        self._pub.undeclare()
+
+
 def _hash(type_name: str) -> str:
     from schemas.ros2.typehash import type_hash
 
@@ -331,26 +432,33 @@ class _Ros2End:
         block: bool = True,
         encoder: Callable[[Any], bytes] = encode,
     ):
-        name = self.wire.topic_name(owner, topic)
-        return self.node.publisher(
-            name, keys.message_type_for_topic(topic), block=block, encoder=encoder
-        )
+        name, type_name = self.wire.topic_name(owner, topic), self.wire.type_of(owner, topic)
+        pub = self.node.publisher(name, type_name, block=block, encoder=encoder)
+        if type_name == keys.message_type_for_topic(topic):
+            return pub
+        return _Converting(pub, _converter_out(topic, type_name), encoder)
 
     def subscribe(self, owner: str, topic: str, callback: Callable[[zenoh.Sample], None]):
-        name = self.wire.topic_name(owner, topic)
-        return self.node.subscribe(name, keys.message_type_for_topic(topic), callback)
+        name, type_name = self.wire.topic_name(owner, topic), self.wire.type_of(owner, topic)
+        if type_name != keys.message_type_for_topic(topic):
+            callback = _converting_callback(_converter_in(topic, type_name), callback)
+        return self.node.subscribe(name, type_name, callback)
 
     def subscribe_all(self, topic: str, robots: Iterable[str], callback):
-        """One Zenoh subscription for every robot's ``topic``, one MS token per robot."""
+        """One Zenoh subscription for every robot's ``topic``, one MS token per robot (a
+        robot with its own interface for ``topic`` gets a subscription of its own)."""
+        robots = list(robots)
+        own = [r for r in robots if self.wire._endpoint(r, topic) is not None]
+        subs = [self.subscribe(r, topic, callback) for r in own]
         sub = self.node.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
-        self.announce_all(topic, robots)
-        return sub
+        self.announce_all(topic, [r for r in robots if r not in own])
+        return [sub, *subs] if subs else sub
 
     def announce_all(self, topic: str, robots: Iterable[str]) -> None:
         """MS tokens for every robot's ``topic`` (its data side subscribed by the caller)."""
-        type_name = keys.message_type_for_topic(topic)
         for r in robots:
-            self.node.announce_subscription(self.wire.topic_name(r, topic), type_name)
+            name, type_name = self.wire.topic_name(r, topic), self.wire.type_of(r, topic)
+            self.node.announce_subscription(name, type_name)
 
     def hold_agent_token(self, robot: str) -> None:
         """Announce the agent's node: its NN token is the agent's liveliness."""
@@ -369,17 +477,19 @@ def make_wire(
     prefix: str = keys.DEFAULT_PREFIX,
     namespace: str = "",
     domain: int | str | None = None,
+    interfaces: dict[str, Any] | None = None,
 ) -> BridgeWire | Ros2Wire:
-    """The wire called ``name`` (``"bridge"`` or ``"ros2"``)."""
+    """The wire called ``name`` (``"bridge"`` or ``"ros2"``; ``interfaces``: ros2 only)."""
     if name == "bridge":
         return BridgeWire(prefix)
     if name == "ros2":
-        return Ros2Wire(namespace, domain)
+        return Ros2Wire(namespace, domain, interfaces=interfaces)
     raise ValueError(f"unknown wire {name!r}; use one of {', '.join(WIRES)}")
 
 
 def add_wire_arguments(parser: argparse.ArgumentParser | Any) -> None:
-    """``--wire`` and ``--namespace`` (the ros2 wire's domain comes from $ROS_DOMAIN_ID)."""
+    """``--wire``, ``--namespace`` and ``--interfaces`` (the ros2 wire's domain comes from
+    $ROS_DOMAIN_ID)."""
     parser.add_argument(
         "--wire",
         choices=WIRES,
@@ -391,14 +501,30 @@ def add_wire_arguments(parser: argparse.ArgumentParser | Any) -> None:
         default="",
         help="ROS namespace in front of every topic on the ros2 wire (default none)",
     )
+    parser.add_argument(
+        "--interfaces",
+        metavar="FILE.toml",
+        help="per robot: the ROS topics and types of its scan, pose and cmd_vel (ros2 wire;"
+        " see schemas/ros2/interfaces.py and ros2/interfaces/tb3_paper.toml)",
+    )
 
 
 def wire_from_args(args: argparse.Namespace) -> BridgeWire | Ros2Wire:
     """The wire a parsed command line asks for (``--wire``, ``--prefix``, ``--namespace``)."""
+    name = getattr(args, "wire", DEFAULT_WIRE)
+    path = getattr(args, "interfaces", None)
+    if path and name != "ros2":
+        raise ValueError("--interfaces needs --wire ros2 (robot interfaces are ROS topics)")
+    interfaces = None
+    if path:
+        from schemas.ros2.interfaces import load_interfaces
+
+        interfaces = load_interfaces(path)
     return make_wire(
-        getattr(args, "wire", DEFAULT_WIRE),
+        name,
         prefix=getattr(args, "prefix", keys.DEFAULT_PREFIX),
         namespace=getattr(args, "namespace", "") or "",
+        interfaces=interfaces,
     )
 
 

@@ -7,7 +7,10 @@
      # listen: the topics to count, how many of each to wait for
      "topics": {"/tb0/scan": "sensor_msgs/msg/LaserScan"}, "want": 3,
      # robot: a simulated unicycle on the given topics, driven by whoever commands it
-     "robot": "tb0", "start": [x, y, yaw], "goal": [x, y], "dt": 0.05, "lookahead": 0.06}
+     "robot": "tb0", "start": [x, y, yaw], "goal": [x, y], "dt": 0.05, "lookahead": 0.06,
+     # optional: the robot's own topics and types, and stamps from the wall clock
+     "pose": ["/tb3_0/pos", "geometry_msgs/msg/Pose2D"], "scan": "/tb3_0/scan_filtered",
+     "cmd_vel": ["/tb3_0/cmd_vel", "geometry_msgs/msg/Twist"], "wall_stamps": true}
 
 Prints one JSON line with what it saw. ``listen`` counts the samples of each topic and
 keeps a few fields of the first; ``robot`` publishes ``/<robot>/scan`` (LaserScan, no
@@ -105,20 +108,28 @@ def robot(spec: dict) -> dict:
 
     def on_cmd(msg) -> None:
         nonlocal commands
+        twist = getattr(msg, "twist", msg)  # TwistStamped or Twist
         with lock:
-            cmd[:] = [float(msg.twist.linear.x), float(msg.twist.angular.z)]
+            cmd[:] = [float(twist.linear.x), float(twist.angular.z)]
             commands += 1
 
     node = f"{name}_base"
-    scan_pub = _pub(spec, f"/{name}/scan", "sensor_msgs/msg/LaserScan", node)
-    pose_pub = _pub(spec, f"/{name}/pose", "geometry_msgs/msg/PoseStamped", node)
+    pose_topic, pose_type = spec.get("pose", [f"/{name}/pose", "geometry_msgs/msg/PoseStamped"])
+    cmd_topic, cmd_type = spec.get(
+        "cmd_vel", [f"/{name}/cmd_vel", "geometry_msgs/msg/TwistStamped"]
+    )
+    scan_pub = _pub(spec, spec.get("scan", f"/{name}/scan"), "sensor_msgs/msg/LaserScan", node)
+    pose_pub = _pub(spec, pose_topic, pose_type, node)
     goal_pub = _pub(spec, f"/{name}/goal", "geometry_msgs/msg/PointStamped", node)
-    sub = _sub(spec, f"/{name}/cmd_vel", "geometry_msgs/msg/TwistStamped", on_cmd)
+    sub = _sub(spec, cmd_topic, cmd_type, on_cmd)
     types = scan_pub.session_mgr.store.types
     Time = types["builtin_interfaces/msg/Time"]
     Header = types["std_msgs/msg/Header"]
-    Pose, Point = types["geometry_msgs/msg/Pose"], types["geometry_msgs/msg/Point"]
-    Quaternion = types["geometry_msgs/msg/Quaternion"]
+    Point = types["geometry_msgs/msg/Point"]
+    Pose, Quaternion = (
+        types.get("geometry_msgs/msg/Pose"),
+        types.get("geometry_msgs/msg/Quaternion"),
+    )
     import numpy as np
 
     rays = 360
@@ -129,8 +140,9 @@ def robot(spec: dict) -> dict:
     t0 = time.monotonic()
     steps = 0
     while time.monotonic() - t0 < spec["seconds"]:
-        sec = int(t)
-        stamp = Time(sec=sec, nanosec=int(round((t - sec) * 1e9)))
+        now = time.time() if spec.get("wall_stamps") else t
+        sec = int(now)
+        stamp = Time(sec=sec, nanosec=min(999_999_999, int(round((now - sec) * 1e9))))
         head = Header(stamp=stamp, frame_id="world")
         if steps % 20 == 0:
             goal_pub.publish(header=head, point=Point(x=gx, y=gy, z=0.0))
@@ -146,8 +158,12 @@ def robot(spec: dict) -> dict:
             ranges=no_returns,
             intensities=empty,
         )
-        q = Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
-        pose_pub.publish(header=head, pose=Pose(position=Point(x=x, y=y, z=0.0), orientation=q))
+        if pose_type == "geometry_msgs/msg/Pose2D":
+            pose_pub.publish(x=x, y=y, theta=yaw)
+        else:
+            q = Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+            pose = Pose(position=Point(x=x, y=y, z=0.0), orientation=q)
+            pose_pub.publish(header=head, pose=pose)
         time.sleep(dt)  # the robot's own clock: it moves in real time
         with lock:
             v, w = cmd

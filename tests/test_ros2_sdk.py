@@ -223,16 +223,33 @@ def test_the_graph_has_a_node_per_process_and_an_endpoint_per_topic(ros2_run):
     assert ("MP", "zencbf_world", "/", "/clock", "rosgraph_msgs/msg/Clock", q) in eps
 
 
-def test_a_foreign_robot_on_the_sdk_is_driven_to_its_goal_by_an_unchanged_agent(tmp_path):
+PAPER = Path(__file__).resolve().parent.parent / "ros2" / "interfaces" / "tb3_paper.toml"
+
+
+@pytest.mark.parametrize("interface", ["zencbf", "tb3_paper"])
+def test_a_foreign_robot_on_the_sdk_is_driven_to_its_goal_by_an_unchanged_agent(
+    tmp_path, interface
+):
+    """The robot speaks zencbf's topics, or the paper's TurtleBot3 interface (Pose2D on
+    /tb3_0/pos, LaserScan on /tb3_0/scan_filtered, Twist on /tb3_0/cmd_vel, wall-clock
+    stamps), which the agent is told by ros2/interfaces/tb3_paper.toml."""
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     router = spawn("router", "--listen", endpoint, log=tmp_path / "router.log")
+    extra = ("--interfaces", str(PAPER)) if interface == "tb3_paper" else ()
     agent = spawn(
-        *("agent", "--robot", "tb0", "--wire", "ros2", "--connect", endpoint),
+        *("agent", "--robot", "tb0", "--wire", "ros2", "--connect", endpoint, *extra),
         log=tmp_path / "agent.log",
     )
     spec = client_spec(port, "robot", robot="tb0", start=[0.0, 0.0, 0.0], goal=[0.6, 0.3], dt=0.05)
     spec.update(seconds=60.0, lookahead=0.06)
+    if interface == "tb3_paper":
+        spec.update(
+            pose=["/tb3_0/pos", "geometry_msgs/msg/Pose2D"],
+            scan="/tb3_0/scan_filtered",
+            cmd_vel=["/tb3_0/cmd_vel", "geometry_msgs/msg/Twist"],
+            wall_stamps=True,
+        )
     robot = start_client(tmp_path, spec, "robot")
     try:
         result = client_result(robot, timeout=120)
@@ -242,4 +259,4 @@ def test_a_foreign_robot_on_the_sdk_is_driven_to_its_goal_by_an_unchanged_agent(
     assert result["commands"] > 10, (result, log[-2000:])
     assert result["reached_at"] is not None, (result, log[-2000:])
     assert result["reached_at"] < 30.0
-    print(f"foreign robot: {result}")
+    print(f"foreign robot ({interface}): {result}")

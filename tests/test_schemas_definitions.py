@@ -31,6 +31,11 @@ REQUIRED = [
     "zencbf_msgs/msg/FilterRecord",
     "zencbf_msgs/msg/WorldEvent",
     "zencbf_msgs/msg/StaticMap",
+    # poses of real robots (schemas.ros2.interfaces)
+    "geometry_msgs/msg/Pose2D",
+    "geometry_msgs/msg/PoseWithCovariance",
+    "geometry_msgs/msg/TwistWithCovariance",
+    "nav_msgs/msg/Odometry",
 ]
 
 
