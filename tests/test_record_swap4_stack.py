@@ -57,7 +57,7 @@ def test_every_message_of_a_swap4_run_decodes_with_rosbags(swap4):
     robot_topics = ("scan", "pose", "goal", "cmd_vel", "filter")
     assert {name.format(i=i, t=t) for i in range(4) for t in robot_topics} <= topics
     if _wire(log) == "ros2":
-        assert {"/clock", "/zencbf/events", "/zencbf/map"} <= topics
+        assert {"/clock", "/tf", "/zencbf/events", "/zencbf/map"} <= topics
 
 
 def _wire(log: Path) -> str:

@@ -168,6 +168,7 @@ def test_the_sdk_lists_every_robot_topic_with_its_ros2_type(ros2_run):
         for topic in ROBOT_TOPICS:
             assert f"/tb{i}/{topic} [{TYPES[topic]}]" in lines, ros2_run["listing"]
     assert "/clock [rosgraph_msgs/msg/Clock]" in lines
+    assert "/tf [tf2_msgs/msg/TFMessage]" in lines
     assert "/zencbf/events [zencbf_msgs/msg/WorldEvent]" in lines
 
 

@@ -18,9 +18,10 @@ from schemas.ros2.typehash import hash_input, type_hash
 from schemas.wire import BridgeWire, Ros2Wire
 
 # RIHS01 values ROS 2 itself generated (Jazzy): the hashes rosidl writes into the generated
-# `*__description.c` of builtin_interfaces, std_msgs and geometry_msgs, and those printed by
-# `ros2 topic info -v` for LaserScan, Twist, TwistStamped and PointStamped topics. Typed in
-# from those public sources, never computed here.
+# `*__description.c` of builtin_interfaces, std_msgs and geometry_msgs, those printed by
+# `ros2 topic info -v` for LaserScan, Twist, TwistStamped, PointStamped and Odometry topics,
+# and the rest as other ROS 2 clients pin them against ROS. Typed in from those public
+# sources, never computed here.
 ROS2_HASHES = dict(
     line.split()
     for line in """

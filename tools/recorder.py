@@ -230,7 +230,8 @@ class LogWriter:
         self.path = os.fspath(path)
         self.prefix = prefix
         self.wire = wire or BridgeWire(prefix)
-        self.derive_tf = derive_tf
+        # the ros2 wire carries the world's /tf itself: deriving it would duplicate it
+        self.derive_tf = derive_tf and self.wire.name != "ros2"
         self.flush_interval_ns = int(flush_interval * 1e9)
         parent = os.path.dirname(os.path.abspath(self.path))
         os.makedirs(parent, exist_ok=True)

@@ -43,8 +43,8 @@ from schemas import keys
 from schemas.bus import Inbox, Received
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import PoseEncoder, ScanEncoder
-from schemas.helpers import clock_msg, header, point_msg, point_xy
-from schemas.messages import PointStamped, StaticMap, Time, WorldEvent
+from schemas.helpers import clock_msg, header, point_msg, point_xy, transform_msg
+from schemas.messages import PointStamped, StaticMap, TFMessage, Time, WorldEvent
 from schemas.peek import peek_filter, peek_twist
 from schemas.wire import BridgeWire, Publisher, Wire, wire_from_args
 from tools.zenoh_conf import add_zenoh_arguments, config_from_args
@@ -151,6 +151,8 @@ class WorldNode:
                 self._pub[(n, topic)] = self._end.publisher(n, topic)
         for topic in ("clock", "events", "map"):
             self._pub[("world", topic)] = self._end.publisher(keys.WORLD, topic)
+        # On the ros2 wire, /tf (world -> each robot) too, for RViz and the like.
+        self._tf = self._end.publisher(keys.WORLD, "tf") if self.wire.name == "ros2" else None
         # Commands and filter records are taken in Zenoh's callback threads (under _cond):
         # the loop wakes once per tick, when the last awaited command is in, not once per
         # message. Goals and liveliness change the sim or the waited-for set, so they go
@@ -381,6 +383,10 @@ class WorldNode:
             for captured_stamp, scans in due:
                 self._pub[(n, "scan")].put_bytes(self._scan_enc[i].encode(captured_stamp, scans[i]))
             self._pub[(n, "pose")].put_bytes(self._pose_enc.encode(stamp, x, y, th))
+        if self._tf is not None:
+            poses = self.sim.poses().tolist()
+            tfs = [transform_msg(t, "world", n, *p) for n, p in zip(self.names, poses, strict=True)]
+            self._tf.put(TFMessage(tfs))
         return stamp
 
     # ---- the loops ------------------------------------------------------------------
