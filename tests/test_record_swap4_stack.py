@@ -83,3 +83,38 @@ def test_the_viewer_and_the_plots_read_the_log(swap4):
     log, _summary = swap4
     loaded = load_log(log)
     assert sorted(loaded.state.robots) == [f"tb{i}" for i in range(4)]
+
+
+def test_a_log_replays_onto_the_keys_it_was_recorded_from(swap4, peer_session):
+    import math
+    import threading
+    import time
+
+    from schemas.ros2.attachment import decode_attachment
+    from schemas.wire import Ros2Wire
+    from tools.replay import replay
+
+    log, _summary = swap4
+    got: dict[str, list] = {}
+    lock = threading.Lock()
+
+    def on_sample(sample) -> None:
+        att = sample.attachment
+        with lock:
+            got.setdefault(str(sample.key_expr), []).append(None if att is None else att.to_bytes())
+
+    ros2 = _wire(log) == "ros2"
+    everything = "0/**" if ros2 else "zencbf/**"
+    sub = peer_session.declare_subscriber(everything, on_sample)
+    result = replay(str(log), peer_session, speed=math.inf)
+    key = Ros2Wire().robot_key("tb0", "scan") if ros2 else "zencbf/tb0/scan"
+    deadline = time.monotonic() + 10.0  # local delivery may trail the last put a little
+    while len(got.get(key, [])) < result.published.get(key, 0) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    sub.undeclare()
+    assert result.published[key] > 10
+    assert len(got.get(key, [])) == result.published[key], sorted(got)[:5]
+    if ros2:  # from a publisher of its own: rmw_zenoh's attachment, numbered from 1
+        assert [decode_attachment(a).seq for a in got[key]] == list(range(1, len(got[key]) + 1))
+    else:
+        assert all(len(a) == 8 for a in got[key])

@@ -94,12 +94,16 @@ def replay(
     t0: int | None = None
     wall0 = 0.0
     src = source_prefix
-    ros2 = recorded_wire(reader.metadata)
-    ros2_node = ros2.open(session, "zencbf_replay") if ros2 is not None else None
+    ros2 = ros2_node = None
+    started = False
     for channel, msg in reader.raw_messages():
         if stop is not None and stop.is_set():
             result.interrupted = True
             break
+        if not started:  # the metadata (read as the file streams) precedes the messages
+            started = True
+            ros2 = recorded_wire(reader.metadata)
+            ros2_node = ros2.open(session, "zencbf_replay") if ros2 is not None else None
         if src is None:
             src = recorded_prefix(reader.metadata, channel.topic)
         key = None
