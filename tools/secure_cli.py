@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from schemas.keys import DEFAULT_PREFIX
+from schemas.wire import add_wire_arguments
 from tools.secure import SecureRun, TlsFiles
 
 
@@ -33,6 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="endpoint the clients dial (repeatable; default: the --listen ones)",
     )
     parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix of the run")
+    add_wire_arguments(parser)
     tls = parser.add_argument_group("TLS (a user-supplied certificate, PEM files)")
     tls.add_argument("--tls-ca", metavar="CA.pem", help="CA certificate that signed --tls-cert")
     tls.add_argument("--tls-cert", metavar="CERT.pem", help="the router's certificate")
@@ -56,6 +58,8 @@ def main(args: argparse.Namespace) -> int:
             listen=args.listen or [default],
             connect=args.connect,
             prefix=args.prefix,
+            wire=args.wire,
+            namespace=args.namespace,
             tls=tls,
         )
     except (ScenarioError, ValueError, OSError) as exc:
