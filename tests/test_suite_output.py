@@ -154,7 +154,7 @@ def test_eta_weighs_the_runs_left_by_their_cost():
 
 
 def _fake_execute(failing: set[str]):
-    def execute(spec, *, observe=True):
+    def execute(spec, *, observe=True, wire="bridge"):
         ok = spec.variant not in failing
         result = _result(spec.variant, spec.family, spec.seed, ok)
         return {**result, "exit_code": 0 if ok else 1, "robots_n": 2, "scenario": "x"}
