@@ -7,5 +7,8 @@
   ``DecodeError``; CDR little-endian, byte-identical to rmw.
 - ``schemas.keys``: ``robot_key``, ``world_key``, ``parse_key``, ``message_type_for_topic``,
   the robot-name rule; and the helpers of ``schemas.helpers`` (``pose_msg``, ``yaw_of``, ...).
+- ``schemas.wire``: the two wires behind one interface: ``bridge`` (the layout of
+  ``schemas.keys``) and ``ros2`` (rmw_zenoh's keys, attachments and graph tokens,
+  ``schemas.ros2``); ``make_wire``, ``wire_from_args``.
 - ``schemas.strategies``: hypothesis strategies for every type (tests only).
 """

@@ -85,7 +85,9 @@ def test_the_viewer_and_the_plots_read_the_log(swap4):
     assert sorted(loaded.state.robots) == [f"tb{i}" for i in range(4)]
 
 
-def test_a_log_replays_onto_the_keys_it_was_recorded_from(swap4, peer_session):
+@pytest.mark.parametrize("onto", [None, "bridge", "ros2"])
+def test_a_log_replays_onto_either_wire(swap4, peer_session, onto):
+    """By default onto the keys it was recorded from; with ``wire`` onto the other's."""
     import math
     import threading
     import time
@@ -103,10 +105,9 @@ def test_a_log_replays_onto_the_keys_it_was_recorded_from(swap4, peer_session):
         with lock:
             got.setdefault(str(sample.key_expr), []).append(None if att is None else att.to_bytes())
 
-    ros2 = _wire(log) == "ros2"
-    everything = "0/**" if ros2 else "zencbf/**"
-    sub = peer_session.declare_subscriber(everything, on_sample)
-    result = replay(str(log), peer_session, speed=math.inf)
+    ros2 = (onto or _wire(log)) == "ros2"
+    sub = peer_session.declare_subscriber("0/**" if ros2 else "zencbf/**", on_sample)
+    result = replay(str(log), peer_session, speed=math.inf, wire=onto)
     key = Ros2Wire().robot_key("tb0", "scan") if ros2 else "zencbf/tb0/scan"
     deadline = time.monotonic() + 10.0  # local delivery may trail the last put a little
     while len(got.get(key, [])) < result.published.get(key, 0) and time.monotonic() < deadline:

@@ -11,7 +11,8 @@ little-endian uint64), as the original publishers did.
 A log recorded on the ros2 wire (channels named ``/tb0/scan``) goes back on rmw_zenoh's
 data keys of its recorded domain and namespace, from a ROS node ``zencbf_replay`` that
 announces a publisher per topic and attaches rmw_zenoh's 33 bytes, numbered from 1 by the
-replaying publisher (``--prefix`` does not apply to it).
+replaying publisher (``--prefix`` does not apply to it). ``--wire`` puts a log on the
+other wire than it was recorded on (a bridge log onto rmw_zenoh's keys, or back).
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ from typing import Any
 
 import zenoh
 
+from schemas.wire import BridgeWire, Ros2Wire
 from tools.mcap_read import LogReader, McapLogError
-from tools.recorder import recorded_prefix, recorded_wire, seq_attachment
+from tools.recorder import recorded_owner_topic, recorded_prefix, recorded_wire, seq_attachment
 from tools.zenoh_conf import DEFAULT_ENDPOINT, config_from_args
 
 
@@ -57,13 +59,8 @@ def remap_key(key: str, source_prefix: str, target_prefix: str | None) -> str | 
     return target_prefix + key[len(source_prefix) :]
 
 
-def _ros2_key(wire: Any, topic: str) -> str | None:
-    """The rmw_zenoh data key of a recorded ROS topic of the run, None for any other."""
-    try:
-        owner, name = wire.parse_topic(topic)
-    except ValueError:
-        return None
-    return wire.world_key(name) if owner == "world" else wire.robot_key(owner, name)
+def _key_on(wire: Any, owner: str, topic: str) -> str:
+    return wire.world_key(topic) if owner == "world" else wire.robot_key(owner, topic)
 
 
 def replay(
@@ -77,6 +74,7 @@ def replay(
     on_publish: Callable[[str, bytes], None] | None = None,
     sleep: Callable[[float], None] = time.sleep,
     monotonic: Callable[[], float] = time.monotonic,
+    wire: str | None = None,
 ) -> ReplayResult:
     """Publish every recorded key of the log at ``path`` on ``session``.
 
@@ -84,7 +82,9 @@ def replay(
     ``prefix``: publish under this prefix instead of the recorded one. ``source_prefix``:
     the recorded prefix (default: the one in the log's metadata, else the first segment of
     the first key). ``stop``: set it to end early. ``on_publish(key, payload)`` is called
-    after each sample. Raises :class:`tools.mcap_read.McapLogError` for an unreadable file.
+    after each sample. ``wire``: ``"bridge"`` or ``"ros2"`` to publish on (default: the
+    one the log was recorded on). Raises :class:`tools.mcap_read.McapLogError` for an
+    unreadable file.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 (use inf for no waiting), got {speed}")
@@ -94,7 +94,7 @@ def replay(
     t0: int | None = None
     wall0 = 0.0
     src = source_prefix
-    ros2 = ros2_node = None
+    ros2 = ros2_node = bridge = None
     started = False
     for channel, msg in reader.raw_messages():
         if stop is not None and stop.is_set():
@@ -102,16 +102,24 @@ def replay(
             break
         if not started:  # the metadata (read as the file streams) precedes the messages
             started = True
-            ros2 = recorded_wire(reader.metadata)
+            recorded = recorded_wire(reader.metadata)
+            to_ros2 = wire == "ros2" or (wire is None and recorded is not None)
+            ros2 = (recorded or Ros2Wire()) if to_ros2 else None
             ros2_node = ros2.open(session, "zencbf_replay") if ros2 is not None else None
+            bridge = BridgeWire(prefix or "zencbf") if not to_ros2 and recorded else None
         if src is None:
             src = recorded_prefix(reader.metadata, channel.topic)
         key = None
+        owner_topic = None
         if channel.metadata.get("derived") != "true":
-            if ros2 is None:
+            if ros2 is None and bridge is None:  # a bridge log onto the bridge wire
                 key = remap_key(channel.topic, src, prefix)
             else:
-                key = _ros2_key(ros2, channel.topic)
+                try:
+                    owner_topic = recorded_owner_topic(reader.metadata, channel.topic)
+                    key = _key_on(ros2 or bridge, *owner_topic)
+                except ValueError:
+                    key = None
         if key is None:
             result.skipped_topics.add(channel.topic)
             continue
@@ -128,8 +136,7 @@ def replay(
                     sleep(delay)
         publisher = publishers.get(key)
         if publisher is None and ros2_node is not None:
-            owner, topic = ros2.parse_topic(channel.topic)
-            publisher = publishers[key] = ros2_node.publisher(owner, topic)
+            publisher = publishers[key] = ros2_node.publisher(*owner_topic)
         elif publisher is None:
             publisher = publishers[key] = session.declare_publisher(key)
         if ros2_node is not None:
@@ -171,6 +178,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="P",
         help="publish under this key prefix instead of the recorded one",
     )
+    group.add_argument(
+        "--wire",
+        choices=("bridge", "ros2"),
+        help="publish on this wire (default: the one the log was recorded on)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -193,6 +205,7 @@ def main(args: argparse.Namespace) -> int:
             prefix=target,
             source_prefix=args.source_prefix,
             stop=stop,
+            wire=args.wire,
         )
     for problem in result.problems:
         print(f"note: {problem}", file=sys.stderr)
