@@ -98,3 +98,34 @@ def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):
         assert _wait_for(lambda: bool(got))
     assert (got[0].point.x, got[0].point.y) == (1.25, -0.5)
     assert got[0].header.frame_id == "world"
+
+
+def test_on_the_ros2_wire_the_viewer_shows_poses_and_sends_goals_on_rmw_zenoh_keys(router):
+    from schemas.ros2.attachment import decode_attachment
+    from schemas.wire import Ros2Wire
+
+    wire = Ros2Wire()
+    got: list[tuple[PointStamped, bytes]] = []
+    with (
+        client(router) as viewer,
+        client(router) as world,
+        LiveSource(viewer, PREFIX, wire=wire) as live,
+    ):
+        world.declare_subscriber(
+            wire.robot_key("r3", "goal"),
+            lambda s: got.append((decode(PointStamped, s.payload), s.attachment.to_bytes())),
+        )
+        pub = wire.open(world, "zencbf_world").publisher("r0", "pose")
+        time.sleep(0.3)
+        for i in range(50):
+            pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
+
+        def newest() -> bool:
+            snap = live.state.snapshot(live.state.latest_time())
+            return bool(snap.robots) and snap.robots[0].x == pytest.approx(0.49)
+
+        assert _wait_for(newest)
+        live.publish_goal("r3", 1.25, -0.5)
+        assert _wait_for(lambda: bool(got))
+    assert (got[0][0].point.x, got[0][0].point.y) == (1.25, -0.5)
+    assert decode_attachment(got[0][1]).seq == 1
