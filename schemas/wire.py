@@ -33,7 +33,7 @@ from schemas.ros2.attachment import attachment_seq
 from schemas.ros2.node import Ros2Node
 
 WIRES = ("bridge", "ros2")
-DEFAULT_WIRE = "bridge"
+DEFAULT_WIRE = "ros2"
 #: the ROS node name of each kind of zencbf process (agents' live in their robot's namespace)
 AGENT_NODE = "zencbf_agent"
 #: the chunk under which the world's own topics (events, map) go on the ros2 wire

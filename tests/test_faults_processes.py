@@ -57,7 +57,9 @@ class Watch:
 
 def _run(tmp_path: Path, ep: str, prefix: str, *extra: str) -> subprocess.Popen:
     summary = str(tmp_path / "summary.json")
-    return start_realtime_swap4(tmp_path, prefix, "--connect", ep, "--summary", summary, *extra)
+    # on the bridge wire: Watch reads <prefix>/<robot>/pose
+    args = ("--connect", ep, "--summary", summary, "--wire", "bridge", *extra)
+    return start_realtime_swap4(tmp_path, prefix, *args)
 
 
 def _kill_agent_after_3s(tmp_path: Path, *extra: str) -> tuple[dict, float, Watch, str]:
@@ -130,7 +132,7 @@ def test_agents_wait_out_a_lost_world_and_serve_the_next_one(tmp_path):
     )
     ep = f"tcp/127.0.0.1:{free_port()}"
     log = tmp_path / "log.txt"
-    conn = ["--connect", ep]
+    conn = ["--connect", ep, "--wire", "bridge"]  # Watch reads the bridge keys
     router = spawn("router", "--listen", ep, log=log)
     agents = [
         spawn(

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pytest
 
+from schemas.wire import DEFAULT_WIRE
 from tests.stack import logs, spawn, stop
 from tools.secure import SecureRun
 from world.scenario import load_scenario
@@ -140,7 +141,7 @@ def test_swap4_completes_with_agents_on_another_host(
     summary = tmp_path / "summary.json"
     endpoint = f"tcp/{HOST_A}:{PORT}"
     if secure:
-        sec = SecureRun.create(scenario, tmp_path / "sec", listen=endpoint)
+        sec = SecureRun.create(scenario, tmp_path / "sec", listen=endpoint, wire=DEFAULT_WIRE)
         router_zenoh = ["--zenoh-config", str(sec.router_config_path)]
 
         def zenoh_args(role: str) -> list[str]:

@@ -28,7 +28,9 @@ def router():
 
 def _start_recorder(endpoint: str, path: Path) -> subprocess.Popen:
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tools.cli", "record", "-o", str(path), "--connect", endpoint],
+        # on the bridge wire: the test publishes its key and 8-byte sequence numbers itself
+        [sys.executable, "-m", "tools.cli", "record", "-o", str(path), "--connect", endpoint]
+        + ["--wire", "bridge"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

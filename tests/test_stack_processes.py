@@ -63,7 +63,7 @@ def test_a_goal_published_during_the_run_is_driven_to(tmp_path):
     ep = f"tcp/127.0.0.1:{free_port()}"
     summary = tmp_path / "summary.json"
     log = tmp_path / "log.txt"
-    conn = ["--connect", ep]
+    conn = ["--connect", ep, "--wire", "bridge"]  # the test speaks the bridge keys below
     router = spawn("router", "--listen", ep, log=log)
     agent = spawn("agent", "--robot", "r0", "--scenario", str(scenario), *conn, log=log)
     world = spawn("world", str(scenario), "--summary", str(summary), "--realtime", *conn, log=log)

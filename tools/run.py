@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from schemas.wire import add_wire_arguments, make_wire
+from schemas.wire import DEFAULT_WIRE, add_wire_arguments, make_wire
 from world.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
@@ -75,7 +75,7 @@ class RunConfig:
     log: Path | None = None
     endpoint: str | None = None
     prefix: str = "zencbf"
-    wire: str = "bridge"  # or "ros2" (rmw_zenoh), see schemas.wire
+    wire: str = DEFAULT_WIRE  # "ros2" (rmw_zenoh) or "bridge", see schemas.wire
     namespace: str = ""  # ROS namespace of the ros2 wire
     progress: bool = True
     timeout: float | None = None

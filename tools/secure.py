@@ -289,7 +289,8 @@ class SecureRun:
         endpoint(s); ``connect``: what clients dial (default: ``listen``; give it when
         the router listens on ``0.0.0.0`` or clients reach it by another name).
         ``tls``: a user-supplied certificate; the endpoints must then be ``tls/...``.
-        ``wire``, ``namespace``: the wire the run speaks (``"bridge"`` or ``"ros2"``).
+        ``wire``, ``namespace``: the wire the run speaks (``"bridge"`` or ``"ros2"``; the
+        processes' own default is :data:`schemas.wire.DEFAULT_WIRE`, so pass it).
         """
         robots = (
             list(scenario.robot_names()) if hasattr(scenario, "robot_names") else list(scenario)

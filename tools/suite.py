@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from schemas.peek import peek_filter, peek_pose_xy
+from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.suite_families import FAMILIES, FamilyError, family
 
 #: Variants run by default, the default first.
@@ -154,7 +155,7 @@ class Observer:
     docs/suite.md, "What the world could compute").
     """
 
-    def __init__(self, endpoint: str, prefix: str, wire: str = "bridge") -> None:
+    def __init__(self, endpoint: str, prefix: str, wire: str = DEFAULT_WIRE) -> None:
         from schemas.wire import make_wire
 
         self.endpoint, self.prefix = endpoint, prefix
@@ -646,7 +647,7 @@ def stop_process(proc: subprocess.Popen, *, grace: float = 3.0) -> None:
         proc.wait()
 
 
-def execute(spec: RunSpec, *, observe: bool = True, wire: str = "bridge") -> dict:
+def execute(spec: RunSpec, *, observe: bool = True, wire: str = DEFAULT_WIRE) -> dict:
     """Run ``spec`` through the real stack; return its result record (JSON-ready).
 
     With ``observe`` the suite starts the run's router itself and watches every
@@ -725,7 +726,7 @@ def run_suite(
     observe: bool = True,
     on_result: Callable[[int, dict], None] | None = None,
     progress: ProgressBar | None = None,
-    wire: str = "bridge",
+    wire: str = DEFAULT_WIRE,
 ) -> tuple[list[dict], bool]:
     """Run ``specs`` (``jobs`` at a time); return (results in plan order, interrupted)."""
     results: dict[int, dict] = {}
@@ -818,7 +819,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
     parser.add_argument(
-        "--wire", choices=("bridge", "ros2"), default="bridge", help="see `zencbf run --help`"
+        "--wire", choices=WIRES, default=DEFAULT_WIRE, help="see `zencbf run --help`"
     )
 
 
