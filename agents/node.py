@@ -48,7 +48,6 @@ from agents.controller import Command, Controller, ControllerError, Observation,
 from agents.guard import fault_command, guarded_step
 from agents.standstill import robot_seed
 from schemas import keys, validate
-from schemas.bus import SeqPublisher
 from schemas.codec import DecodeError, decode
 from schemas.fastenc import FilterRecordEncoder
 from schemas.helpers import point_xy, yaw_from_quaternion
@@ -64,6 +63,7 @@ from schemas.messages import (
 from schemas.peek import peek_frame_id, peek_pose_raw, peek_scan
 from schemas.robot import ROBOT_RADIUS
 from schemas.session import add_zenoh_arguments, config_from_args
+from schemas.wire import AGENT_NODE, BridgeWire, Wire, wire_from_args
 
 #: a scan this much older than the newest observation (ns) still belongs to the same run
 SCAN_SLACK_NS = 1_000_000_000
@@ -170,7 +170,9 @@ class AgentNode:
         seed: int | None = None,
         stop: threading.Event | None = None,
         bounds: validate.Bounds = validate.EVERYWHERE,
+        wire: Wire | None = None,
     ) -> None:
+        """``wire``: the keys and attachments to speak (default the bridge layout of ``prefix``)."""
         keys.validate_robot_name(robot)
         self.bounds = bounds  # where a goal may be
         self._pose_ns: int | None = None  # stamp of the newest pose taken
@@ -206,10 +208,10 @@ class AgentNode:
         self.steps = 0
         self.dropped: dict[str, int] = {}
         self.faults: dict[str, int] = {}
-        self._cmd = SeqPublisher(session, keys.robot_key(prefix, robot, "cmd_vel"))
-        self._rec = SeqPublisher(
-            session, keys.robot_key(prefix, robot, "filter"), encoder=FilterRecordEncoder().encode
-        )
+        self.wire = wire or BridgeWire(prefix)
+        self._end = self.wire.open(session, AGENT_NODE, robot=robot)
+        self._cmd = self._end.publisher(robot, "cmd_vel")
+        self._rec = self._end.publisher(robot, "filter", encoder=FilterRecordEncoder().encode)
         # The controller runs in a thread of its own, fed one observation at a time (the
         # newest); _out serialises what the two threads put on the wire.
         self._out = threading.Lock()
@@ -225,11 +227,10 @@ class AgentNode:
         # Inputs are handled right in Zenoh's callback threads, under one lock.
         self._lock = threading.Lock()
         self._subs = [
-            session.declare_subscriber(keys.robot_key(prefix, robot, topic), self._on(topic))
-            for topic in ("scan", "pose", "goal")
+            self._end.subscribe(robot, topic, self._on(topic)) for topic in ("scan", "pose", "goal")
         ]
         # Declared last: once the world sees the token, the subscriptions above exist.
-        self._token = session.liveliness().declare_token(keys.agent_token_key(prefix, robot))
+        self._end.hold_agent_token(robot)
 
     def _drop(self, kind: str, what: str, once: str) -> None:
         """Count a dropped ``kind`` input; print ``what`` the first time for ``once``."""
@@ -658,6 +659,7 @@ def main(args: argparse.Namespace) -> int:
         keys.validate_robot_name(args.robot)
         setup = setup_from_args(args)
         controller = registry.build(setup.variant, setup.params)
+        wire = wire_from_args(args)
     except (ControllerError, ValueError, KeyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -685,6 +687,7 @@ def main(args: argparse.Namespace) -> int:
             step_deadline=args.step_deadline,
             stop=stop,
             bounds=setup.bounds,
+            wire=wire,
         )
         # What start-up made lives as long as the process: the collector need not look at it
         # again (its full passes over numpy, zenoh and osqp objects cost steps).

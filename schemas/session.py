@@ -15,6 +15,7 @@ import json
 import zenoh
 
 from schemas.keys import DEFAULT_PREFIX
+from schemas.wire import add_wire_arguments
 
 #: The router endpoint every process connects to unless told otherwise.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -48,6 +49,7 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser, *, listen: bool = False
         default=DEFAULT_PREFIX,
         help=f"key prefix of this run (default {DEFAULT_PREFIX!r})",
     )
+    add_wire_arguments(group)  # --wire bridge|ros2, --namespace
 
 
 def make_config(

@@ -37,6 +37,7 @@ from typing import Any
 
 from agents.registry import add_set_argument
 from schemas.scenario import Scenario, ScenarioError, load_scenario
+from schemas.wire import DEFAULT_WIRE, add_wire_arguments, make_wire
 from tools.launch.controllers import with_controllers
 
 EXIT_OK, EXIT_EXPECT, EXIT_ERROR, EXIT_CHILD_DIED = 0, 1, 2, 3
@@ -77,6 +78,8 @@ class RunConfig:
     log: Path | None = None
     endpoint: str | None = None
     prefix: str = "zencbf"
+    wire: str = DEFAULT_WIRE  # "ros2" (rmw_zenoh) or "bridge", see schemas.wire
+    namespace: str = ""  # ROS namespace of the ros2 wire
     progress: bool = True
     timeout: float | None = None
     extra_world_args: list[str] = field(default_factory=list)
@@ -109,7 +112,12 @@ class Launcher:
 
             # Per-run logins and an ACL from the scenario; deleted with the run's directory.
             self.secure = SecureRun.create(
-                cfg.scenario, workdir / "secure", listen=self.endpoint, prefix=cfg.prefix
+                cfg.scenario,
+                workdir / "secure",
+                listen=self.endpoint,
+                prefix=cfg.prefix,
+                wire=cfg.wire,
+                namespace=cfg.namespace,
             )
         log_path = cfg.log or workdir / "run.log"
         self.log = open(log_path, "ab", buffering=0)  # noqa: SIM115 - closed in close()
@@ -154,6 +162,7 @@ class Launcher:
                 "clock": "realtime" if cfg.realtime else "lockstep",
                 "duration": cfg.scenario.duration,
                 "prefix": cfg.prefix,
+                "wire": cfg.wire,
                 "endpoint": self.endpoint,
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                 "robot_params": {
@@ -182,9 +191,12 @@ class Launcher:
 
     def zenoh_args(self, role: str) -> list[str]:
         """How the child of ``role`` reaches the router: endpoint, or its secure config."""
+        wire = ["--prefix", self.cfg.prefix, "--wire", self.cfg.wire]
+        if self.cfg.namespace:
+            wire += ["--namespace", self.cfg.namespace]
         if self.secure is not None:
-            return [*self.secure.zenoh_args(role), "--prefix", self.cfg.prefix]
-        return ["--connect", self.endpoint, "--prefix", self.cfg.prefix]
+            return [*self.secure.zenoh_args(role), *wire]
+        return ["--connect", self.endpoint, *wire]
 
     def monitor_config(self) -> Any:
         """The Zenoh config of the launcher's own progress display."""
@@ -247,8 +259,12 @@ class Launcher:
 class Progress:
     """Shows sim time and robots at goal, from the world's clock and events on Zenoh."""
 
-    def __init__(self, conf: Any, prefix: str, duration: float, n_robots: int) -> None:
+    def __init__(self, conf: Any, prefix: str, duration: float, n_robots: int, wire=None) -> None:
+        """``wire``: a :mod:`schemas.wire` wire (default the bridge layout of ``prefix``)."""
+        from schemas.wire import BridgeWire
+
         self.conf, self.prefix = conf, prefix
+        self.wire = wire or BridgeWire(prefix)
         self.duration, self.n = duration, n_robots
         self.sim_t = 0.0
         self.reached: set[str] = set()
@@ -277,8 +293,8 @@ class Progress:
                     self.reached.add(ev.robot)
 
         with zenoh.open(self.conf) as session:
-            session.declare_subscriber(f"{self.prefix}/world/clock", on_clock)
-            session.declare_subscriber(f"{self.prefix}/world/events", on_event)
+            session.declare_subscriber(self.wire.world_key("clock"), on_clock)
+            session.declare_subscriber(self.wire.world_key("events"), on_event)
             while not self._stop.wait(0.25):
                 self.show()
 
@@ -347,6 +363,7 @@ def run_scenario(cfg: RunConfig) -> tuple[int, dict | None]:
                     cfg.prefix,
                     cfg.scenario.duration,
                     len(cfg.scenario.robots),
+                    make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace),
                 )
                 progress.start()
             failure = None
@@ -484,6 +501,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="per-robot logins and a router ACL: each agent reaches only its own keys",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
+    add_wire_arguments(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -522,6 +540,8 @@ def main(args: argparse.Namespace) -> int:
         log=base.with_suffix(".log"),
         endpoint=args.connect,
         prefix=args.prefix,
+        wire=args.wire,
+        namespace=args.namespace,
         progress=not args.quiet,
         timeout=args.timeout,
         view=args.view,

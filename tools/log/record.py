@@ -14,13 +14,14 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import Any
 
 import zenoh
 
-from schemas import keys
 from schemas.codec import DecodeError, decode
 from schemas.messages import WorldEvent
 from schemas.session import add_zenoh_arguments, config_from_args
+from schemas.wire import wire_from_args
 from tools.log.recorder import DEFAULT_FLUSH_INTERVAL, Recorder, format_stats
 
 
@@ -70,7 +71,7 @@ def _metadata(args: argparse.Namespace) -> dict[str, str]:
     return meta
 
 
-def _stop_when_finished(session: zenoh.Session, prefix: str, stop: threading.Event) -> None:
+def _stop_when_finished(session: zenoh.Session, wire: Any, stop: threading.Event) -> None:
     """Set ``stop`` shortly after a ``run_finished`` event arrives (the world's last word;
     what it sent before is already in the recorder's queue)."""
 
@@ -82,7 +83,7 @@ def _stop_when_finished(session: zenoh.Session, prefix: str, stop: threading.Eve
         if kind == "run_finished":
             threading.Timer(0.2, stop.set).start()
 
-    session.declare_subscriber(keys.world_key(prefix, "events"), on_event)
+    session.declare_subscriber(wire.world_key("events"), on_event)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -96,16 +97,17 @@ def main(args: argparse.Namespace) -> int:
             args.output,
             session=session,
             prefix=args.prefix,
+            wire=(wire := wire_from_args(args)),
             metadata=metadata,
             flush_interval=args.flush_interval,
             derive_tf=not args.no_tf,
         ) as rec,
     ):
         # Declared after the subscriber: a world that waits for it misses none of the run.
-        session.liveliness().declare_token(keys.recorder_token_key(args.prefix))
-        print(f"recording {args.prefix}/** into {args.output} (Ctrl-C to stop)", flush=True)
+        session.liveliness().declare_token(wire.recorder_token_key())
+        print(f"recording {wire.everything_key()} into {args.output} (Ctrl-C to stop)", flush=True)
         if args.until_run_finished:
-            _stop_when_finished(session, args.prefix, stop)
+            _stop_when_finished(session, wire, stop)
         stop.wait()
     if not args.quiet:
         print(format_stats(rec.stats()))

@@ -7,6 +7,12 @@ prefix to another one (``zencbf/r0/pose`` -> ``P/r0/pose``), so a replay can run
 live run. Channels derived by the recorder (``/tf``) are not republished: they were never
 on the wire. Each sample carries the recorded sequence number as its attachment (8-byte
 little-endian uint64), as the original publishers did.
+
+A log recorded on the ros2 wire (channels named ``/tb0/scan``) goes back on rmw_zenoh's
+data keys of its recorded domain and namespace, from a ROS node ``zencbf_replay`` that
+announces a publisher per topic and attaches rmw_zenoh's 33 bytes, numbered from 1 by the
+replaying publisher (``--prefix`` does not apply to it). ``--wire`` puts a log on the
+other wire than it was recorded on (a bridge log onto rmw_zenoh's keys, or back).
 """
 
 from __future__ import annotations
@@ -24,8 +30,9 @@ from typing import Any
 import zenoh
 
 from schemas.session import DEFAULT_ENDPOINT, config_from_args
+from schemas.wire import BridgeWire, Ros2Wire
 from tools.log.mcap_read import LogReader, McapLogError
-from tools.log.recorder import recorded_prefix, seq_attachment
+from tools.log.recorder import recorded_owner_topic, recorded_prefix, recorded_wire, seq_attachment
 
 
 @dataclass
@@ -52,6 +59,10 @@ def remap_key(key: str, source_prefix: str, target_prefix: str | None) -> str | 
     return target_prefix + key[len(source_prefix) :]
 
 
+def _key_on(wire: Any, owner: str, topic: str) -> str:
+    return wire.world_key(topic) if owner == "world" else wire.robot_key(owner, topic)
+
+
 def replay(
     path: str,
     session: Any,
@@ -63,6 +74,7 @@ def replay(
     on_publish: Callable[[str, bytes], None] | None = None,
     sleep: Callable[[float], None] = time.sleep,
     monotonic: Callable[[], float] = time.monotonic,
+    wire: str | None = None,
 ) -> ReplayResult:
     """Publish every recorded key of the log at ``path`` on ``session``.
 
@@ -70,7 +82,9 @@ def replay(
     ``prefix``: publish under this prefix instead of the recorded one. ``source_prefix``:
     the recorded prefix (default: the one in the log's metadata, else the first segment of
     the first key). ``stop``: set it to end early. ``on_publish(key, payload)`` is called
-    after each sample. Raises :class:`tools.log.mcap_read.McapLogError` for an unreadable file.
+    after each sample. ``wire``: ``"bridge"`` or ``"ros2"`` to publish on (default: the
+    one the log was recorded on). Raises :class:`tools.log.mcap_read.McapLogError` for an
+    unreadable file.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 (use inf for no waiting), got {speed}")
@@ -80,15 +94,32 @@ def replay(
     t0: int | None = None
     wall0 = 0.0
     src = source_prefix
+    ros2 = ros2_node = bridge = None
+    started = False
     for channel, msg in reader.raw_messages():
         if stop is not None and stop.is_set():
             result.interrupted = True
             break
+        if not started:  # the metadata (read as the file streams) precedes the messages
+            started = True
+            recorded = recorded_wire(reader.metadata)
+            to_ros2 = wire == "ros2" or (wire is None and recorded is not None)
+            ros2 = (recorded or Ros2Wire()) if to_ros2 else None
+            ros2_node = ros2.open(session, "zencbf_replay") if ros2 is not None else None
+            bridge = BridgeWire(prefix or "zencbf") if not to_ros2 and recorded else None
         if src is None:
             src = recorded_prefix(reader.metadata, channel.topic)
         key = None
+        owner_topic = None
         if channel.metadata.get("derived") != "true":
-            key = remap_key(channel.topic, src, prefix)
+            if ros2 is None and bridge is None:  # a bridge log onto the bridge wire
+                key = remap_key(channel.topic, src, prefix)
+            else:
+                try:
+                    owner_topic = recorded_owner_topic(reader.metadata, channel.topic)
+                    key = _key_on(ros2 or bridge, *owner_topic)
+                except ValueError:
+                    key = None
         if key is None:
             result.skipped_topics.add(channel.topic)
             continue
@@ -104,15 +135,22 @@ def replay(
                 else:
                     sleep(delay)
         publisher = publishers.get(key)
-        if publisher is None:
+        if publisher is None and ros2_node is not None:
+            publisher = publishers[key] = ros2_node.publisher(*owner_topic)
+        elif publisher is None:
             publisher = publishers[key] = session.declare_publisher(key)
-        publisher.put(msg.data, attachment=seq_attachment(msg.sequence))
+        if ros2_node is not None:
+            publisher.put_bytes(msg.data)  # with rmw_zenoh's attachment
+        else:
+            publisher.put(msg.data, attachment=seq_attachment(msg.sequence))
         result.published[key] = result.published.get(key, 0) + 1
         if on_publish is not None:
             on_publish(key, msg.data)
     result.duration_s = monotonic() - wall0 if t0 is not None else 0.0
     for publisher in publishers.values():
         publisher.undeclare()
+    if ros2_node is not None:
+        ros2_node.close()
     result.problems = list(reader.problems)
     return result
 
@@ -140,6 +178,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="P",
         help="publish under this key prefix instead of the recorded one",
     )
+    group.add_argument(
+        "--wire",
+        choices=("bridge", "ros2"),
+        help="publish on this wire (default: the one the log was recorded on)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -162,6 +205,7 @@ def main(args: argparse.Namespace) -> int:
             prefix=target,
             source_prefix=args.source_prefix,
             stop=stop,
+            wire=args.wire,
         )
     for problem in result.problems:
         print(f"note: {problem}", file=sys.stderr)

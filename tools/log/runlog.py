@@ -22,9 +22,8 @@ import numpy as np
 
 from schemas import codec
 from schemas.helpers import yaw_of
-from schemas.keys import parse_key
 from tools.log.mcap_read import LogReader
-from tools.log.recorder import METADATA_NAME, recorded_prefix
+from tools.log.recorder import METADATA_NAME, recorded_owner_topic, recorded_prefix
 from world.outcome import FAULT_STATUSES
 
 POSE = "geometry_msgs/msg/PoseStamped"
@@ -137,7 +136,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
         if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT):
             continue
         try:
-            owner, _topic = parse_key(prefix, topic)
+            owner, _topic = recorded_owner_topic(reader.metadata, topic)
         except ValueError:
             continue
         try:

@@ -40,6 +40,7 @@ from typing import Any, TextIO
 
 from agents.registry import add_set_argument, builtin_names
 from schemas.scenario import ScenarioError
+from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.suite.families import FAMILIES, FamilyError, family
 from world.outcome import STILL_FOR, STILL_SPEED
 
@@ -399,12 +400,17 @@ def expected_cost(n_robots: int, duration: float) -> float:
 
 
 def execute(
-    spec: RunSpec, *, in_process: bool = False, sets: Mapping[str, Any] | None = None
+    spec: RunSpec,
+    *,
+    in_process: bool = False,
+    sets: Mapping[str, Any] | None = None,
+    wire: str = DEFAULT_WIRE,
 ) -> dict:
     """Run ``spec``, through the real stack or in process; return its result record
     (JSON-ready).
 
-    ``sets``: controller parameters for every robot (``--set``).
+    ``sets``: controller parameters for every robot (``--set``); ``wire``: ``"bridge"``
+    or ``"ros2"`` through the stack (:mod:`schemas.wire`; in process there is no wire).
     """
     from tools.launch.controllers import with_controllers
 
@@ -425,7 +431,9 @@ def execute(
             from tools.launch.run import RunConfig, run_scenario
 
             code, summary = run_scenario(
-                RunConfig(scenario=scenario, progress=False, record=None, prefix="suite")
+                RunConfig(
+                    scenario=scenario, progress=False, record=None, prefix="suite", wire=wire
+                )
             )
     robots = summary.get("robots", []) if summary else []
     outcomes = [robot_outcome(r) for r in robots]
@@ -467,6 +475,7 @@ def run_suite(
     jobs: int = 1,
     in_process: bool = False,
     sets: Mapping[str, Any] | None = None,
+    wire: str = DEFAULT_WIRE,
     on_result: Callable[[int, dict], None] | None = None,
     progress: ProgressBar | None = None,
 ) -> tuple[list[dict], bool]:
@@ -486,7 +495,7 @@ def run_suite(
             for i, spec in enumerate(specs):
                 if progress is not None:
                     progress.began(spec.label)
-                result = execute(spec, in_process=in_process, sets=sets)
+                result = execute(spec, in_process=in_process, sets=sets, wire=wire)
                 if result["exit_code"] == 130:
                     interrupted = True
                     break
@@ -500,7 +509,7 @@ def run_suite(
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
             futures = {
-                pool.submit(execute, s, in_process=in_process, sets=sets): i
+                pool.submit(execute, s, in_process=in_process, sets=sets, wire=wire): i
                 for i, s in enumerate(specs)
             }
             try:
@@ -561,6 +570,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "controllers, no Zenoh) instead of through the stack",
     )
     add_set_argument(parser, scope="every robot of every variant")
+    parser.add_argument(
+        "--wire", choices=WIRES, default=DEFAULT_WIRE, help="see `zencbf run --help`"
+    )
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
 
 
@@ -606,6 +618,7 @@ def main(args: argparse.Namespace) -> int:
         "command": "zencbf suite " + " ".join(_argv_of(args)),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": machine(),
+        "wire": "in-process" if args.in_process else args.wire,
         "variants": variants,
         "families": dict(families),
         "runs_total": len(specs),
@@ -629,6 +642,7 @@ def main(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             in_process=args.in_process,
             sets=dict(args.set),
+            wire=args.wire,
             on_result=on_result,
             progress=bar,
         )
