@@ -9,6 +9,7 @@ dropped per robot and kind, and the agents' log says what they dropped.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 import random
@@ -19,9 +20,9 @@ import numpy as np
 import pytest
 import zenoh
 
-from agents.filter import SafetyFilter
+from agents.builtin import CeCbf
+from agents.controller import Observation
 from agents.node import filter_record_msg
-from agents.params import FilterParams
 from schemas.codec import decode, encode
 from schemas.helpers import point_msg, pose_msg, scan_msg, twist_msg
 from schemas.messages import Clock, Header, Pose, PoseStamped, Quaternion, Time
@@ -72,10 +73,8 @@ class Flood:
         self.stop = threading.Event()
         self.started = threading.Event()
         self.rng = random.Random(14)
-        _, rec = SafetyFilter(FilterParams(), rays=360, max_range=0.5).step(
-            np.full(360, 0.5, np.float32), (0.0, 0.0, 0.0), (1.0, 0.0)
-        )
-        self.rec = rec
+        obs = Observation.example()
+        self.rec = CeCbf().step(dataclasses.replace(obs, ranges=np.full(360, 0.45, np.float32)))
         session.declare_subscriber(f"{prefix}/world/clock", self._on_clock)
 
     def _on_clock(self, sample: zenoh.Sample) -> None:
@@ -127,9 +126,11 @@ class Flood:
                 encode(_stamped(twist_msg(0, robot, 0.0, 0.0), PAST)),
             ],
             "filter": [
-                encode(filter_record_msg(robot, Time.from_sec(t), 0, rec_nan)),
-                encode(filter_record_msg("world", Time.from_sec(t), 0, rec_nan)),
-                encode(filter_record_msg(robot, Time.from_sec(t + FUTURE), 0, self.rec)),
+                encode(filter_record_msg(robot, Time.from_sec(t), 0, "ce-cbf", rec_nan, 1.0)),
+                encode(filter_record_msg("world", Time.from_sec(t), 0, "ce-cbf", rec_nan, 1.0)),
+                encode(
+                    filter_record_msg(robot, Time.from_sec(t + FUTURE), 0, "ce-cbf", self.rec, 1.0)
+                ),
             ],
         }
 
@@ -175,7 +176,9 @@ def test_every_robot_reaches_its_goal_through_a_flood_of_absurd_and_undecodable_
             flood = Flood(session, prefix)
             thread = threading.Thread(target=flood.run, daemon=True)
             thread.start()
-            run = start_realtime_swap4(tmp_path, prefix, "--connect", ep, "--summary", str(summary))
+            run = start_realtime_swap4(
+                tmp_path, prefix, "--connect", ep, "--summary", str(summary), "--wire", "bridge"
+            )  # the flood speaks the bridge keys
             try:
                 out, err = run.communicate(timeout=180)
             finally:
