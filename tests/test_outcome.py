@@ -164,3 +164,97 @@ def test_controller_faults_are_counted_from_the_record_status():
             reached_at=None,
         )
     assert book.controller_faults == 3
+
+
+# ---- smoothness -------------------------------------------------------------------
+
+
+def _commands(book: RobotBook, rows: list[tuple[float, float]], reached_at=None) -> None:
+    for k, (v, w) in enumerate(rows):
+        book.add_command(t=k * DT, v=v, omega=w, period=DT, reached_at=reached_at)
+
+
+def test_a_constant_command_changes_once_from_rest():
+    book = RobotBook()
+    _commands(book, [(0.1, 0.0)] * 100)
+    s = outcome.smoothness([book.smooth])
+    assert s["dv_per_step"] == pytest.approx(0.1 / 100)
+    assert s["dv_per_s"] == pytest.approx(0.1 / 2.0)
+    assert s["domega_per_s"] == 0.0
+    # acceleration 5 m/s^2 for one tick, then 0: jerks of +-250 m/s^3 over 100 ticks
+    assert s["jerk_rms"] == pytest.approx(math.sqrt(2 * 250.0**2 / 100))
+    assert s["steps"] == 100 and s["command_s"] == pytest.approx(2.0)
+
+
+def test_a_turn_rate_that_flips_every_tick_changes_by_twice_its_size():
+    book = RobotBook()
+    _commands(book, [(0.1, 1.0 if k % 2 else -1.0) for k in range(200)])
+    s = outcome.smoothness([book.smooth])
+    assert s["domega_per_step"] == pytest.approx((1.0 + 2.0 * 199) / 200)
+    # d omega / dt = +-100 rad/s^2 flipping every tick: jerks of 1e4 rad/s^3
+    assert s["angular_jerk_rms"] == pytest.approx(1e4, rel=0.01)
+
+
+def test_commands_after_the_goal_are_not_counted():
+    book = RobotBook()
+    _commands(book, [(0.1, 0.0)] * 50 + [(0.0, 3.0)] * 50, reached_at=50 * DT)
+    s = outcome.smoothness([book.smooth])
+    assert s["steps"] == 50 and s["domega_per_step"] == 0.0
+
+
+def test_hold_switches_are_counted_per_robot_minute_of_records():
+    book = RobotBook()
+    for k in range(100):
+        book.add_record(
+            stamp=k * DT,
+            variant="x",
+            hold=k % 10 < 5,
+            k_sts=0.0,
+            speed=0.1,
+            nominal_speed=0.1,
+            status="solved",
+            period=DT,
+            reached_at=None,
+        )
+    s = outcome.smoothness([book.smooth])
+    assert s["hold_switches"] == 19
+    assert s["hold_switches_per_min"] == pytest.approx(19 / 2.0 * 60)
+
+
+def test_a_record_arriving_late_does_not_count_as_a_switch():
+    book = RobotBook()
+    for stamp, hold in ((0.0, False), (0.04, False), (0.02, True)):
+        book.add_record(
+            stamp=stamp,
+            variant="x",
+            hold=hold,
+            k_sts=0.0,
+            speed=0.1,
+            nominal_speed=0.1,
+            status="solved",
+            period=DT,
+            reached_at=None,
+        )
+    assert book.smooth.hold_switches == 0
+
+
+def test_pooled_smoothness_weighs_every_tick_the_same():
+    a, b, both = RobotBook(), RobotBook(), RobotBook()
+    rows_a = [(0.1, 0.5 * (k % 3)) for k in range(60)]
+    rows_b = [(0.05 * (k % 2), 0.0) for k in range(140)]
+    _commands(a, rows_a)
+    _commands(b, rows_b)
+    entries = [{"smoothness": outcome.smoothness([x.smooth])} for x in (a, b)]
+    pooled = outcome.pooled_smoothness(entries)
+    direct = outcome.smoothness([a.smooth, b.smooth])
+    for key, value in direct.items():
+        assert pooled[key] == pytest.approx(value), key
+    _commands(both, rows_a)
+    assert outcome.smoothness([both.smooth])["dv_per_step"] == pytest.approx(
+        outcome.smoothness([a.smooth])["dv_per_step"]
+    )
+
+
+def test_a_period_of_zero_is_refused():
+    with pytest.raises(ValueError, match="period"):
+        RobotBook().add_command(t=0.0, v=0.0, omega=0.0, period=0.0, reached_at=None)

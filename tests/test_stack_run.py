@@ -106,3 +106,18 @@ def test_robots_in_one_world_can_run_different_variants(tmp_path):
     assert [r["variant"] for r in s["robots"]] == ["ce-cbf", "cbf-qp"]
     assert s["variant"] == "cbf-qp,ce-cbf"
     assert s["contacts"] == 0
+
+
+def test_the_worlds_smoothness_figures_are_the_in_process_runners(tmp_path):
+    """The world books every command it applies (world/outcome.py); in lockstep the stack
+    applies the same commands as tools.local.run_local, so the figures agree."""
+    from tools.local import run_local
+    from world.scenario import load_scenario
+
+    _, s = run_summary(tmp_path, "headon2")
+    local = run_local(load_scenario("headon2"))
+    for key, value in local["smoothness"].items():
+        assert s["smoothness"][key] == pytest.approx(value, rel=1e-6, abs=1e-9), key
+    assert s["smoothness"]["steps"] > 0 and s["smoothness"]["dv_per_s"] > 0
+    for r in s["robots"]:
+        assert r["smoothness"]["command_s"] == pytest.approx(r["t_reach"], abs=0.021)

@@ -59,6 +59,7 @@ def test_run_metrics_from_a_summary():
         "livelocks": 0,
         "controller_faults": 0,
         "sim_s": 12.0,
+        "smoothness": None,
     }
 
 
@@ -111,8 +112,10 @@ def test_aggregate_per_variant_and_family():
         "deadlocks": 0,
         "livelocks": 1,
         "controller_faults": 0,
+        "smoothness": ce["smoothness"],
         "wall_s": 30.0,
     }
+    assert ce["smoothness"]["dv_per_s"] is None  # these fake runs have no smoothness
     assert (qp["success_pct"], qp["mean_t_goal"], qp["slowdown"], qp["deadlocks"]) == (
         0.0,
         None,

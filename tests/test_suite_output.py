@@ -14,6 +14,7 @@ from tools.suite import (
     plan_runs,
     write_outputs,
 )
+from world.outcome import Smoothness, smoothness
 
 
 def _result(variant: str, family: str, seed: int, success: bool) -> dict:
@@ -33,6 +34,11 @@ def _result(variant: str, family: str, seed: int, success: bool) -> dict:
             "livelocks": 0,
             "controller_faults": 0,
             "sim_s": 9.0,
+            # 100 ticks (2 s): |dv| 1 m/s, |d omega| 20 rad/s in all, jerks of 50 m/s^3,
+            # 3 hold switches
+            "smoothness": smoothness(
+                [Smoothness(100, 2.0, 1.0, 20.0, 100 * 50.0**2, 0.0, record_s=2.0, hold_switches=3)]
+            ),
         },
         "robots": [],
         "summary": {"scenario": f"{family}_s{seed}", "success": success, "robots": []},
@@ -65,6 +71,10 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "slowdown",
         "deadlocks",
         "livelocks",
+        "hold sw/min",
+        "mean abs dv (m/s²)",
+        "mean abs dω (rad/s²)",
+        "RMS jerk (m/s³)",
         "wall (s)",
     ]
     assert _cells(lines[2]) == [
@@ -78,6 +88,10 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "0.70",
         "0",
         "0",
+        "90.0",
+        "0.50",
+        "10.0",
+        "50",
         "4",
     ]  # noqa: E501
     assert _cells(lines[4])[:5] == ["cbf-qp", "swap-2", "1", "0 %", "1"]

@@ -165,6 +165,14 @@ def run_local(
             )
             if on_step is not None:
                 on_step(sim.tick, n, obs, cmd)
+        for i, n in enumerate(names):
+            books[n].add_command(
+                t=sim.time,
+                v=float(commands[i, 0]),
+                omega=float(commands[i, 1]),
+                period=scenario.dt,
+                reached_at=None if math.isnan(reached[i]) else float(reached[i]),
+            )
         info = sim.step(commands)
         stall.push(sim.poses()[:, :2])
         moved = stall.moved()

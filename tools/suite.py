@@ -40,7 +40,7 @@ from typing import Any, TextIO
 
 from agents.registry import add_set_argument
 from tools.suite_families import FAMILIES, FamilyError, family
-from world.outcome import STILL_FOR, STILL_SPEED
+from world.outcome import STILL_FOR, STILL_SPEED, Smoothness, smoothness
 from world.scenario import ScenarioError
 
 #: Variants run by default, the default first.
@@ -147,6 +147,7 @@ def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
         "livelocks": sum(1 for o in outcomes if o.get("livelock")),
         "controller_faults": sum(o.get("controller_faults", 0) for o in outcomes),
         "sim_s": summary.get("sim_s"),
+        "smoothness": summary.get("smoothness"),
     }
 
 
@@ -177,6 +178,9 @@ def aggregate(results: Sequence[dict]) -> list[dict]:
                 "deadlocks": sum(x["deadlocks"] for x in ran),
                 "livelocks": sum(x["livelocks"] for x in ran),
                 "controller_faults": sum(x.get("controller_faults", 0) for x in ran),
+                "smoothness": smoothness(
+                    [Smoothness.from_figures(x["smoothness"]) for x in ran if x.get("smoothness")]
+                ),
                 "wall_s": sum(r["wall_s"] for r in runs),
             }
         )
@@ -196,17 +200,22 @@ def markdown_table(rows: Sequence[dict]) -> str:
     """The suite's table: one line per (variant, family)."""
     head = (
         "| variant | family | runs | success | contacts | min clearance (m) | mean t_goal (s) "
-        "| slowdown | deadlocks | livelocks | wall (s) |"
+        "| slowdown | deadlocks | livelocks | hold sw/min | mean abs dv (m/s²) "
+        "| mean abs dω (rad/s²) | RMS jerk (m/s³) | wall (s) |"
     )
-    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         errors = f" ({r['errors']} failed to run)" if r["errors"] else ""
         faults = f" ({r['controller_faults']} controller faults)" if r["controller_faults"] else ""
+        sm = r.get("smoothness") or {}
         lines.append(
             f"| {r['variant']} | {r['family']} | {r['runs']}{errors} | {r['success_pct']:.0f} % "
             f"| {r['contacts']} | {_num(r['min_clearance'], '.3f')} "
             f"| {_num(r['mean_t_goal'], '.1f')} | {_num(r['slowdown'], '.2f')} "
-            f"| {r['deadlocks']} | {r['livelocks']}{faults} | {r['wall_s']:.0f} |"
+            f"| {r['deadlocks']} | {r['livelocks']}{faults} "
+            f"| {_num(sm.get('hold_switches_per_min'), '.1f')} | {_num(sm.get('dv_per_s'), '.2f')} "
+            f"| {_num(sm.get('domega_per_s'), '.1f')} | {_num(sm.get('jerk_rms'), '.0f')} "
+            f"| {r['wall_s']:.0f} |"
         )
     return "\n".join(lines)
 
@@ -286,6 +295,9 @@ def markdown_report(rows: Sequence[dict], meta: dict) -> str:
         "before the goal, mean over robots; deadlocks / livelocks: robots not at their goal "
         f"standing still (moved < {STILL_SPEED * STILL_FOR * 100:g} cm in "
         f"{STILL_FOR:g} s) / still moving and circulating at the end (world/outcome.py); "
+        "hold sw/min: hold switches per robot-minute; mean abs dv, dω: mean change of the "
+        "applied command between ticks, per second of driving; RMS jerk of the commanded "
+        "speed; all pooled over the robots' ticks before their goal (world/outcome.py); "
         "see docs/suite.md.",
         "",
     ]

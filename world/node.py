@@ -391,6 +391,15 @@ class WorldNode:
         return self.sim.all_reached()
 
     def _step(self) -> None:
+        reached = self.sim.reached_times()
+        for i, n in enumerate(self.names):  # the smoothness of what the world applies
+            self.book[n].add_command(
+                t=self.sim.time,
+                v=float(self._cmds[i, 0]),
+                omega=float(self._cmds[i, 1]),
+                period=self.scenario.dt,
+                reached_at=None if math.isnan(reached[i]) else float(reached[i]),
+            )
         info = self.sim.step(self._cmds)
         self._watch_progress()
         for ev in info.events:

@@ -18,7 +18,13 @@ Per robot, from what crossed the wire (poses and filter records) and the physics
   ``"late"`` otherwise (still driving, not circulating, when time ran out);
 * **slowdown**: ``sum |u| / sum |u_nom|`` over its filter steps before ``t_reach``;
 * **controller_faults**: filter records whose status is one of :data:`FAULT_STATUSES`
-  (the agent replaced the controller's answer by a zero command).
+  (the agent replaced the controller's answer by a zero command);
+* **smoothness** (:class:`Smoothness`, :func:`smoothness`), while driving to the goal
+  (ticks before ``t_reach``): from the command ``(v, omega)`` the world applied at
+  every tick (a robot starts at rest; a tick without a command counts as zero, as the
+  world sends zero), the mean ``|dv|`` and ``|d omega|`` between consecutive ticks
+  (per step and per second) and the RMS jerk ``d^2 v / dt^2`` (m/s^3; angular:
+  rad/s^3); from the filter records, the ``hold`` switches per robot-minute.
 
 A run **succeeds** when every robot reached its goal and there was no contact.
 """
@@ -27,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -115,6 +121,46 @@ class StallWatch:
 
 
 @dataclass
+class Smoothness:
+    """Running sums of one robot's command changes and hold switches (see
+    :func:`smoothness` for the figures). Fed by :meth:`RobotBook.add_command` and
+    :meth:`RobotBook.add_record`."""
+
+    steps: int = 0  #: commands counted
+    seconds: float = 0.0  #: their periods added up (s)
+    sum_dv: float = 0.0  #: sum |v_k - v_{k-1}| (m/s)
+    sum_dw: float = 0.0  #: sum |omega_k - omega_{k-1}| (rad/s)
+    sum_jerk2: float = 0.0  #: sum (d^2 v / dt^2)^2 ((m/s^3)^2)
+    sum_ajerk2: float = 0.0  #: sum (d^2 omega / dt^2)^2 ((rad/s^3)^2)
+    prev: tuple[float, float] = (0.0, 0.0)  #: last command (v, omega); at rest before the first
+    prev_acc: tuple[float, float] = (0.0, 0.0)  #: last (dv/dt, d omega/dt)
+    record_s: float = 0.0  #: periods of the filter records counted, added up (s)
+    hold_switches: int = 0  #: records whose hold differs from the one before
+    hold: bool | None = None  #: the last record's hold (None before the first)
+    hold_t: float = -math.inf  #: its stamp (s)
+
+    @classmethod
+    def from_figures(cls, figures: Mapping[str, Any]) -> Smoothness:
+        """The sums back from one entry of :func:`smoothness` (to pool several)."""
+        steps = int(figures.get("steps") or 0)
+
+        def total(key: str, power: int = 1) -> float:
+            x = figures.get(key)
+            return 0.0 if x is None else float(x) ** power * steps
+
+        return cls(
+            steps=steps,
+            seconds=float(figures.get("command_s") or 0.0),
+            sum_dv=total("dv_per_step"),
+            sum_dw=total("domega_per_step"),
+            sum_jerk2=total("jerk_rms", 2),
+            sum_ajerk2=total("angular_jerk_rms", 2),
+            record_s=float(figures.get("record_s") or 0.0),
+            hold_switches=int(figures.get("hold_switches") or 0),
+        )
+
+
+@dataclass
 class RobotBook:
     """What is learnt of one robot beyond physics, from its filter records and the clock.
 
@@ -134,6 +180,28 @@ class RobotBook:
     circulating: bool = False
     circulating_t: float = -math.inf
     deadlock_at: float | None = None
+    smooth: Smoothness = field(default_factory=Smoothness)
+
+    def add_command(
+        self, *, t: float, v: float, omega: float, period: float, reached_at: float | None
+    ) -> None:
+        """The command (``v`` m/s, ``omega`` rad/s) the world applied at tick time ``t``
+        (s) for ``period`` s; only ticks before ``reached_at`` (s) count."""
+        if reached_at is not None and t >= reached_at:
+            return
+        if not period > 0.0:
+            raise ValueError(f"period must be > 0 s, got {period!r}")
+        s = self.smooth
+        dv, dw = v - s.prev[0], omega - s.prev[1]
+        acc = (dv / period, dw / period)
+        s.steps += 1
+        s.seconds += period
+        s.sum_dv += abs(dv)
+        s.sum_dw += abs(dw)
+        s.sum_jerk2 += ((acc[0] - s.prev_acc[0]) / period) ** 2
+        s.sum_ajerk2 += ((acc[1] - s.prev_acc[1]) / period) ** 2
+        s.prev_acc = acc
+        s.prev = (v, omega)
 
     def add_record(
         self,
@@ -166,6 +234,11 @@ class RobotBook:
             self.sum_u_nom += nominal_speed
         if status in FAULT_STATUSES:
             self.controller_faults += 1
+        s = self.smooth
+        if (reached_at is None or stamp < reached_at) and stamp > s.hold_t:
+            s.hold_switches += s.hold is not None and bool(hold) != s.hold
+            s.hold, s.hold_t = bool(hold), stamp
+            s.record_s += period
 
     def watch(self, t: float, moved: float, reached_at: float | None) -> bool:
         """The stall check at tick time ``t`` (s); True when it newly stalled here."""
@@ -173,6 +246,55 @@ class RobotBook:
             self.deadlock_at = float(t)
             return True
         return False
+
+
+def smoothness(parts: Sequence[Smoothness]) -> dict[str, float | int | None]:
+    """The smoothness figures of one robot's sums, or of several robots' pooled
+    (JSON-ready; None where nothing was counted).
+
+    Keys: ``hold_switches_per_min`` (hold switches per robot-minute of filter records),
+    ``dv_per_step`` / ``domega_per_step`` (mean |dv| m/s, |d omega| rad/s between
+    consecutive ticks), ``dv_per_s`` / ``domega_per_s`` (the same per second of driving:
+    m/s^2, rad/s^2), ``jerk_rms`` (m/s^3), ``angular_jerk_rms`` (rad/s^3), and the
+    counts they come from: ``steps``, ``command_s`` (s), ``record_s`` (s) and
+    ``hold_switches``. Pool entries with ``smoothness([Smoothness.from_figures(e) ...])``.
+
+    >>> smoothness([Smoothness()])["dv_per_s"] is None
+    True
+    """
+    steps = sum(p.steps for p in parts)
+    secs = sum(p.seconds for p in parts)
+    rec_s = sum(p.record_s for p in parts)
+    switches = sum(p.hold_switches for p in parts)
+    dv, dw = sum(p.sum_dv for p in parts), sum(p.sum_dw for p in parts)
+
+    def ratio(a: float, b: float) -> float | None:
+        return a / b if b > 0 else None
+
+    def rms(total: float) -> float | None:
+        return math.sqrt(total / steps) if steps else None
+
+    return {
+        "hold_switches_per_min": ratio(60.0 * switches, rec_s),
+        "dv_per_step": ratio(dv, steps),
+        "domega_per_step": ratio(dw, steps),
+        "dv_per_s": ratio(dv, secs),
+        "domega_per_s": ratio(dw, secs),
+        "jerk_rms": rms(sum(p.sum_jerk2 for p in parts)),
+        "angular_jerk_rms": rms(sum(p.sum_ajerk2 for p in parts)),
+        "steps": steps,
+        "command_s": round(secs, 9),
+        "record_s": round(rec_s, 9),
+        "hold_switches": switches,
+    }
+
+
+def pooled_smoothness(robots: Sequence[Mapping[str, Any]]) -> dict[str, float | int | None]:
+    """:func:`smoothness` of several robots' summary entries (their ``"smoothness"``)
+    pooled: every robot's ticks weigh the same."""
+    return smoothness(
+        [Smoothness.from_figures(r["smoothness"]) for r in robots if r.get("smoothness")]
+    )
 
 
 def robot_summary(
@@ -218,6 +340,7 @@ def robot_summary(
         "moved_last_s": moved_last,
         "bad_messages": book.bad_messages,
         "controller_faults": book.controller_faults,
+        "smoothness": smoothness([book.smooth]),
     }
 
 
@@ -272,6 +395,7 @@ def run_summary(
         "deadlocks": sum(r["deadlock"] for r in robots),
         "livelocks": sum(r["livelock"] for r in robots),
         "controller_faults": sum(r["controller_faults"] for r in robots),
+        "smoothness": pooled_smoothness(robots),
         "robots": robots,
         "events": events,
     }
