@@ -168,7 +168,7 @@ def test_eta_weighs_the_runs_left_by_their_cost():
 
 
 def _fake_execute(failing: set[str]):
-    def execute(spec, *, in_process=False, sets=None):
+    def execute(spec, *, in_process=False, sets=None, actuator=None):
         ok = spec.variant not in failing
         result = _result(spec.variant, spec.family, spec.seed, ok)
         return {**result, "exit_code": 0 if ok else 1, "robots_n": 2, "scenario": "x"}
@@ -224,3 +224,16 @@ def test_quick_is_the_ci_slice(capsys):
         "ce-cbf trap-random s0",
         "ce-cbf nonconvex-paper s0",
     ]
+
+
+def test_actuator_runs_every_scene_with_that_model(capsys):
+    from tools import suite
+
+    ideal = suite.execute(suite.RunSpec("ce-cbf", "swap-2", 0), in_process=True)
+    burger = suite.execute(
+        suite.RunSpec("ce-cbf", "swap-2", 0), in_process=True, actuator="turtlebot3-burger"
+    )
+    assert ideal["metrics"]["success"] and burger["metrics"]["success"]
+    assert burger["metrics"]["t_goal"] != ideal["metrics"]["t_goal"]
+    assert _main(["--actuator", "segway", "--families", "swap-2:1"]) == 2
+    assert "unknown model 'segway'" in capsys.readouterr().err

@@ -40,6 +40,7 @@ from typing import Any, TextIO
 
 from agents.registry import add_set_argument
 from tools.suite_families import FAMILIES, FamilyError, family
+from world.actuator import ACTUATOR_MODELS
 from world.outcome import STILL_FOR, STILL_SPEED, Smoothness, smoothness
 from world.scenario import ScenarioError
 
@@ -411,18 +412,26 @@ def expected_cost(n_robots: int, duration: float) -> float:
 
 
 def execute(
-    spec: RunSpec, *, in_process: bool = False, sets: Mapping[str, Any] | None = None
+    spec: RunSpec,
+    *,
+    in_process: bool = False,
+    sets: Mapping[str, Any] | None = None,
+    actuator: str | None = None,
 ) -> dict:
     """Run ``spec``, through the real stack or in process; return its result record
     (JSON-ready).
 
-    ``sets``: controller parameters for every robot (``--set``).
+    ``sets``: controller parameters for every robot (``--set``); ``actuator``: the
+    actuator model of every robot (:data:`world.actuator.ACTUATOR_MODELS`; None: the
+    scenario's own, ideal in every family).
     """
     from tools.controllers import with_controllers
 
     t0 = time.monotonic()
     scenario = family(spec.family).generate(spec.seed)
     try:
+        if actuator is not None:
+            scenario = scenario.with_overrides(actuator={"model": actuator})
         scenario, _ = with_controllers(scenario, variant=spec.variant, sets=sets)
     except ScenarioError as exc:
         print(f"error: {spec.label}: {exc}", file=sys.stderr)
@@ -479,6 +488,7 @@ def run_suite(
     jobs: int = 1,
     in_process: bool = False,
     sets: Mapping[str, Any] | None = None,
+    actuator: str | None = None,
     on_result: Callable[[int, dict], None] | None = None,
     progress: ProgressBar | None = None,
 ) -> tuple[list[dict], bool]:
@@ -498,7 +508,7 @@ def run_suite(
             for i, spec in enumerate(specs):
                 if progress is not None:
                     progress.began(spec.label)
-                result = execute(spec, in_process=in_process, sets=sets)
+                result = execute(spec, in_process=in_process, sets=sets, actuator=actuator)
                 if result["exit_code"] == 130:
                     interrupted = True
                     break
@@ -512,7 +522,7 @@ def run_suite(
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
             futures = {
-                pool.submit(execute, s, in_process=in_process, sets=sets): i
+                pool.submit(execute, s, in_process=in_process, sets=sets, actuator=actuator): i
                 for i, s in enumerate(specs)
             }
             try:
@@ -572,6 +582,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run each scene in this process (tools/local.py: same physics, LiDAR and "
         "controllers, no Zenoh) instead of through the stack",
     )
+    parser.add_argument(
+        "--actuator",
+        metavar="MODEL",
+        help="actuator model of every robot of every scene (world/actuator.py: "
+        f"{', '.join(ACTUATOR_MODELS)}); default: the scene's own (ideal)",
+    )
     add_set_argument(parser, scope="every robot of every variant")
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
 
@@ -590,6 +606,13 @@ def main(args: argparse.Namespace) -> int:
             resolve(v)
     except ControllerError as exc:
         print(f"error: --variants: {exc}", file=sys.stderr)
+        return 2
+    if args.actuator is not None and args.actuator not in ACTUATOR_MODELS:
+        print(
+            f"error: --actuator: unknown model {args.actuator!r}; "
+            f"expected one of: {', '.join(ACTUATOR_MODELS)}",
+            file=sys.stderr,
+        )
         return 2
     if args.seeds < 1 or args.jobs < 1:
         print("error: --seeds and --jobs must be >= 1", file=sys.stderr)
@@ -620,6 +643,7 @@ def main(args: argparse.Namespace) -> int:
         "machine": machine(),
         "variants": variants,
         "families": dict(families),
+        "actuator": args.actuator or "scene's own (ideal)",
         "runs_total": len(specs),
         "runs_done": 0,
         "partial": True,
@@ -641,6 +665,7 @@ def main(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             in_process=args.in_process,
             sets=dict(args.set),
+            actuator=args.actuator,
             on_result=on_result,
             progress=bar,
         )

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from world.actuator import ActuatorConfig, ActuatorError
+from world.actuator import resolve as resolve_actuator
 from world.lidar import segment_distances
 
 #: Radius of every robot body (m).
@@ -189,13 +191,15 @@ Obstacle = Polygon | Circle | Segment
 class RobotSpec:
     """One robot: its name, start pose ``(x, y, heading)`` and goal ``(x, y)``.
 
-    ``filter`` holds this robot's overrides of the scenario's ``[filter]`` table.
+    ``filter`` holds this robot's overrides of the scenario's ``[filter]`` table,
+    ``actuator`` those of its ``[actuator]`` table (:mod:`world.actuator`).
     """
 
     name: str
     start: tuple[float, float, float]
     goal: tuple[float, float]
     filter: dict[str, Any] = field(default_factory=dict)
+    actuator: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -242,6 +246,7 @@ class Scenario:
     robots: tuple[RobotSpec, ...]
     expect: Expect
     source_text: str = field(default="", repr=False, compare=False)
+    actuator: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ticks(self) -> int:
@@ -273,6 +278,10 @@ class Scenario:
         """Filter parameters of robot ``name``: ``[filter]`` merged with its overrides."""
         return {**self.filter, **self.robot(name).filter}
 
+    def robot_actuator(self, name: str) -> ActuatorConfig:
+        """The actuator model of robot ``name`` (:func:`world.actuator.resolve`)."""
+        return resolve_actuator(self.actuator, self.robot(name).actuator, dt=self.dt)
+
     def segments(self) -> np.ndarray:
         """All static wall segments ``[ax, ay, bx, by]`` (m), shape (S, 4)."""
         return _stack([o.segments() for o in self.obstacles], 4)
@@ -288,6 +297,7 @@ class Scenario:
         variant: str | None = None,
         lidar: Mapping[str, Any] | None = None,
         robot_filters: Mapping[str, Mapping[str, Any]] | None = None,
+        actuator: Mapping[str, Any] | None = None,
     ) -> Scenario:
         """A copy with a new ``duration`` (s), filter ``variant`` and/or ``[lidar]`` keys.
 
@@ -297,7 +307,8 @@ class Scenario:
         ``[lidar]`` keys to new values (e.g. ``{"model": "robotarium", "seed": 3}``);
         a ``model`` key (None removes it) also drops the fault rates not given
         with it, so they come from the new model. The result is re-validated and
-        its ``source_text`` regenerated.
+        its ``source_text`` regenerated. ``actuator`` replaces the ``[actuator]`` table
+        and drops the robots' own (e.g. ``{"model": "turtlebot3-burger"}``).
 
         Raises:
             ScenarioError: an override is invalid.
@@ -321,6 +332,12 @@ class Scenario:
                 for r in changed.robots
             )
             changed = dataclasses.replace(changed, filter={}, robots=robots)
+        if actuator is not None:
+            changed = dataclasses.replace(
+                changed,
+                actuator=dict(actuator),
+                robots=tuple(dataclasses.replace(r, actuator={}) for r in changed.robots),
+            )
         if variant is not None:
             robots = tuple(
                 dataclasses.replace(r, filter={k: v for k, v in r.filter.items() if k != "variant"})
@@ -404,10 +421,11 @@ _TOP_KEYS = (
     "obstacles",
     "robots",
     "expect",
+    "actuator",
 )
 _LIDAR_KEYS = ("rays", "range", "period", "noise", "dropout", "outliers", "delay", "seed", "model")
 _FAULT_RATES = ("noise", "dropout", "outliers")
-_ROBOT_KEYS = ("name", "start", "goal", "filter")
+_ROBOT_KEYS = ("name", "start", "goal", "filter", "actuator")
 _EXPECT_KEYS = ("reach_all_within", "max_contacts")
 _OBSTACLE_KINDS = ("polygon", "circle", "segment")
 _SOLID = "; polygons and circles are solid: enclose robots with segments (walls) instead"
@@ -514,6 +532,11 @@ class _Parser:
         obstacles = self.obstacles(data.get("obstacles", []))
         robots = self.robots(data.get("robots", []), data.get("filter", {}))
         expect = self.expect(data.get("expect", {}))
+        actuator = data.get("actuator", {})
+        if not isinstance(actuator, dict):
+            self.error("actuator", f"expected a table, got {_describe(actuator)}")
+        elif dt is not None:
+            self.actuators(actuator, robots, dt)
         if obstacles is not None and robots:
             self.placement(obstacles, robots)
         if self.errors:
@@ -532,7 +555,25 @@ class _Parser:
             robots=tuple(robots),
             expect=expect,
             source_text=text,
+            actuator=dict(actuator),
         )
+
+    def actuators(self, table: dict[str, Any], robots: list[RobotSpec], dt: float) -> None:
+        """Check every robot's actuator model (the scenario's table, then the robot's)."""
+        try:
+            resolve_actuator(table, {}, dt=dt)
+        except ActuatorError as exc:
+            for key, message in exc.errors:
+                self.error(f"actuator.{key}", message)
+            return
+        for i, r in enumerate(robots):
+            if r is None or not r.actuator:
+                continue
+            try:
+                resolve_actuator(table, r.actuator, dt=dt)
+            except ActuatorError as exc:
+                for key, message in exc.errors:
+                    self.error(f"robots[{i}].actuator.{key}", message)
 
     def lidar(self, value: Any, dt: float | None) -> LidarConfig | None:
         table = self.table("lidar", value, _LIDAR_KEYS)
@@ -742,13 +783,22 @@ class _Parser:
             if "goal" in table:
                 goal = self.checked(f"{path}.goal", self.vector, table["goal"], 2, "[x, y]")
             overrides = self.filter(f"{path}.filter", table.get("filter", {}), base)
+            actuator = table.get("actuator", {})
+            if not isinstance(actuator, dict):
+                self.error(f"{path}.actuator", f"expected a table, got {_describe(actuator)}")
+                actuator = None
             if (
                 name is not None
                 and start is not None
                 and goal is not None
                 and overrides is not None
+                and actuator is not None
             ):
-                result.append(RobotSpec(name=name, start=start, goal=goal, filter=overrides))
+                result.append(
+                    RobotSpec(
+                        name=name, start=start, goal=goal, filter=overrides, actuator=actuator
+                    )
+                )
             else:
                 result.append(None)  # type: ignore[arg-type]  # placeholder keeps indices
         return result
@@ -871,6 +921,10 @@ def _to_toml(scenario: Scenario, lidar: Mapping[str, Any]) -> str:
         lines.append("[filter]")
         lines += [f"{k} = {_toml_value(v)}" for k, v in scenario.filter.items()]
         lines.append("")
+    if scenario.actuator:
+        lines.append("[actuator]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in scenario.actuator.items()]
+        lines.append("")
     for o in scenario.obstacles:
         lines.append("[[obstacles]]")
         if isinstance(o, Polygon):
@@ -889,6 +943,8 @@ def _to_toml(scenario: Scenario, lidar: Mapping[str, Any]) -> str:
         ]
         if r.filter:
             lines.append(f"filter = {_toml_value(r.filter)}")
+        if r.actuator:
+            lines.append(f"actuator = {_toml_value(r.actuator)}")
         lines.append("")
     e = scenario.expect
     if e.reach_all_within is not None or e.max_contacts is not None:

@@ -1,10 +1,11 @@
 """Physics and bookkeeping of a scenario: pymunk bodies, LiDAR scans, per-robot records.
 
 Robots are dynamic discs of radius :data:`~world.scenario.ROBOT_RADIUS` driven as
-unicycles: each :meth:`Sim.step` sets every body's velocity to
-``v [cos theta, sin theta]`` and its angular velocity to ``omega``, then advances
-pymunk by ``dt``. Walls (polygon outlines, segments) and discs are static
-shapes, so pymunk stops robots at them instead of letting them pass.
+unicycles: each :meth:`Sim.step` passes the commands through each robot's actuator
+model (latency, speed and acceleration limits; :mod:`world.actuator`, ideal by
+default), sets every body's velocity to ``v [cos theta, sin theta]`` and its angular
+velocity to ``omega``, then advances pymunk by ``dt``. Walls (polygon outlines,
+segments) and discs are static shapes, so pymunk stops robots at them instead of letting them pass.
 
 Bookkeeping per robot: contact starts (robot-obstacle and robot-robot counted
 separately; a touch that goes on counts once), the true clearance (robot body
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
+from world.actuator import Actuators
 from world.lidar import SegmentGrid, apply_faults, cast_pairs, min_per_row
 from world.scenario import ROBOT_RADIUS, Scenario
 
@@ -87,6 +89,8 @@ class StepInfo:
         events: contact starts and ends (one per robot involved) and goals reached.
         bad_command: (R,) bool, rows that held NaN/inf and were replaced by 0.
         clamped: (R,) bool, rows clamped to the :class:`Limits`.
+        applied: (R, 2) ``[v, omega]`` the robots drove (m/s, rad/s): the commands after
+            the :class:`Limits` and the actuator models.
     """
 
     tick: int
@@ -94,6 +98,7 @@ class StepInfo:
     events: tuple[Event, ...]
     bad_command: np.ndarray
     clamped: np.ndarray
+    applied: np.ndarray | None = None
 
 
 @dataclass
@@ -148,6 +153,7 @@ class Sim:
         self._grid = SegmentGrid(scenario.segments(), radius=scenario.lidar.range)
         self._skip = len(self._static_circles) + np.arange(self.n)
         self._default_seed = scenario.lidar.seed if seed is None else _seed(seed)
+        self.actuators = Actuators([scenario.robot_actuator(n) for n in self.names], scenario.dt)
         self.reset()
 
     # ---- lifecycle ----------------------------------------------------------
@@ -161,6 +167,7 @@ class Sim:
         self.seed = self._default_seed if seed is None else _seed(seed)
         self.tick = 0
         self.time = 0.0
+        self.actuators.reset()
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         # Overlap pymunk tolerates (m; the default 0.1 assumes pixels), and full correction of
@@ -232,6 +239,7 @@ class Sim:
         clamped = (np.abs(cmd) > lim).any(axis=1)
         if clamped.any():
             np.clip(cmd, -lim, lim, out=cmd)
+        cmd = self.actuators.apply(cmd)
         th = self._pose[:, 2]
         v = cmd[:, 0]
         for body, bvx, bvy, w in zip(
@@ -261,7 +269,12 @@ class Sim:
         events += self._observe(np.sqrt(step[:, 0] * step[:, 0] + step[:, 1] * step[:, 1]))
         self._pending = []
         return StepInfo(
-            tick=self.tick, time=self.time, events=tuple(events), bad_command=bad, clamped=clamped
+            tick=self.tick,
+            time=self.time,
+            events=tuple(events),
+            bad_command=bad,
+            clamped=clamped,
+            applied=cmd,
         )
 
     def _read_poses(self) -> None:
@@ -450,6 +463,7 @@ class Sim:
         body.position = (float(p[0]), float(p[1]))
         body.angle = float(p[2])
         body.velocity = (0.0, 0.0)
+        self.actuators.stop(i)
         self._space.reindex_shapes_for_body(body)
         self._pose[i] = p
         self._scans = None
