@@ -230,7 +230,17 @@ def test_family_list_expands_groups_and_seed_counts():
     assert [n for n, _ in parse_families("all", default_seeds=1)] == list(FAMILIES)
 
 
-@pytest.mark.parametrize("text", ["doorway:0", "doorway:x", "", "nope"])
+def test_a_seed_range_runs_those_seeds_only():
+    from tools.suite import plan_runs
+
+    got = parse_families("swap-8:1-4", default_seeds=3)
+    assert got == [("swap-8", range(1, 5))]
+    assert [s.seed for s in plan_runs(["ce-cbf"], got)] == [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    "text", ["doorway:0", "doorway:x", "", "nope", "doorway:3-2", "doorway:a-b"]
+)
 def test_family_list_errors_name_the_problem(text):
     with pytest.raises(FamilyError):
         parse_families(text, default_seeds=3)

@@ -59,6 +59,7 @@ def test_run_metrics_from_a_summary():
         "livelocks": 0,
         "controller_faults": 0,
         "sim_s": 12.0,
+        "makespan": None,
         "smoothness": None,
     }
 
@@ -72,7 +73,9 @@ def _result(variant, family, metrics, wall=10.0):
 
 
 def _metrics(success, *, contacts=0, clearance=0.1, t_goal=(), slow=(), dead=0, live=0):
+    done = bool(t_goal) and not dead and not live
     return {
+        "makespan": max(t_goal) if done else None,
         "ran": True,
         "success": success,
         "contacts": contacts,
@@ -109,6 +112,7 @@ def test_aggregate_per_variant_and_family():
         "min_clearance": -0.01,
         "mean_t_goal": 10.0,
         "slowdown": pytest.approx(0.6),
+        "median_makespan": 10.0,
         "deadlocks": 0,
         "livelocks": 1,
         "controller_faults": 0,

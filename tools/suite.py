@@ -29,6 +29,7 @@ import contextlib
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import threading
@@ -68,25 +69,41 @@ class RunSpec:
         return f"{self.variant} {self.family} s{self.seed}"
 
 
-def parse_families(text: str, *, default_seeds: int) -> list[tuple[str, int]]:
-    """``"swap-8:3,doorway"`` -> ``[("swap-8", 3), ("doorway", default_seeds)]``.
+Seeds = int | range
 
-    ``all`` is every family, ``swap`` every circle swap; ``NAME:K`` runs seeds 0..K-1.
+
+def seed_list(seeds: Seeds) -> range:
+    """The seeds of a plan entry: ``K`` is 0..K-1, a range is itself."""
+    return range(seeds) if isinstance(seeds, int) else seeds
+
+
+def parse_families(text: str, *, default_seeds: int) -> list[tuple[str, Seeds]]:
+    """``"swap-8:3,doorway,swap-16:1-4"`` -> ``[("swap-8", 3), ("doorway", default_seeds),
+    ("swap-16", range(1, 5))]``.
+
+    ``all`` is every family, ``swap`` every circle swap; ``NAME:K`` runs seeds 0..K-1,
+    ``NAME:A-B`` seeds A..B.
 
     Raises:
         FamilyError: an unknown family or a bad seed count.
     """
-    out: dict[str, int] = {}
+    out: dict[str, Seeds] = {}
     for item in (p.strip() for p in text.split(",")):
         if not item:
             continue
         name, _, count = item.partition(":")
+        first, dash, last = count.partition("-")
         try:
-            seeds = int(count) if count else default_seeds
+            if dash:
+                seeds: Seeds = range(int(first), int(last) + 1)
+            else:
+                seeds = int(count) if count else default_seeds
         except ValueError:
-            raise FamilyError(f"{item!r}: seed count must be a whole number (NAME:SEEDS)") from None
-        if seeds < 1:
-            raise FamilyError(f"{item!r}: seed count must be >= 1")
+            raise FamilyError(
+                f"{item!r}: seeds must be a whole number (NAME:SEEDS) or a range (NAME:FIRST-LAST)"
+            ) from None
+        if (len(seeds) if dash else seeds) < 1 or (dash and int(first) < 0):
+            raise FamilyError(f"{item!r}: seed count must be >= 1 (and seeds >= 0)")
         if name == "all":
             names = list(FAMILIES)
         elif name == "swap":
@@ -100,13 +117,13 @@ def parse_families(text: str, *, default_seeds: int) -> list[tuple[str, int]]:
     return list(out.items())
 
 
-def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, int]]) -> list[RunSpec]:
-    """Every run, variant-major: for each variant, each family, seeds 0..K-1."""
+def plan_runs(variants: Sequence[str], families: Sequence[tuple[str, Seeds]]) -> list[RunSpec]:
+    """Every run, variant-major: for each variant, each family, its seeds (:func:`seed_list`)."""
     return [
         RunSpec(v, name, seed)
         for v in variants
         for name, seeds in families
-        for seed in range(seeds)
+        for seed in seed_list(seeds)
     ]
 
 
@@ -148,6 +165,7 @@ def run_metrics(summary: dict | None, outcomes: Sequence[dict]) -> dict:
         "livelocks": sum(1 for o in outcomes if o.get("livelock")),
         "controller_faults": sum(o.get("controller_faults", 0) for o in outcomes),
         "sim_s": summary.get("sim_s"),
+        "makespan": summary.get("all_reached_at"),
         "smoothness": summary.get("smoothness"),
     }
 
@@ -164,6 +182,7 @@ def aggregate(results: Sequence[dict]) -> list[dict]:
         t_goal = [t for x in ran for t in x["t_goal"]]
         slow = [s for x in ran for s in x["slowdown"]]
         clearances = [x["min_clearance"] for x in ran if x["min_clearance"] is not None]
+        makespans = [x["makespan"] for x in ran if x.get("makespan") is not None]
         rows.append(
             {
                 "variant": variant,
@@ -176,6 +195,7 @@ def aggregate(results: Sequence[dict]) -> list[dict]:
                 "min_clearance": min(clearances) if clearances else None,
                 "mean_t_goal": sum(t_goal) / len(t_goal) if t_goal else None,
                 "slowdown": sum(slow) / len(slow) if slow else None,
+                "median_makespan": _median(makespans),
                 "deadlocks": sum(x["deadlocks"] for x in ran),
                 "livelocks": sum(x["livelocks"] for x in ran),
                 "controller_faults": sum(x.get("controller_faults", 0) for x in ran),
@@ -186,6 +206,86 @@ def aggregate(results: Sequence[dict]) -> list[dict]:
             }
         )
     return rows
+
+
+def _median(xs: Sequence[float]) -> float | None:
+    return statistics.median(xs) if xs else None
+
+
+def makespans(results: Sequence[dict]) -> dict[tuple[str, str], dict[int, float | None]]:
+    """(variant, family) -> seed -> makespan (s; None: not every robot reached its goal)."""
+    out: dict[tuple[str, str], dict[int, float | None]] = {}
+    for r in results:
+        m = r["metrics"]
+        out.setdefault((r["variant"], r["family"]), {})[r["seed"]] = (
+            m.get("makespan") if m.get("ran") else None
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------
+# The ORCA baseline (an oracle: tools/orca.py)
+# ---------------------------------------------------------------------------
+
+#: What the baseline table says of ORCA.
+ORACLE_NOTE = (
+    "ORCA is an oracle, not a competitor on equal terms: every robot knows the exact "
+    "position and velocity of its neighbours and the exact map, and drives holonomically "
+    "(tools/orca.py: pyrvo, |v| <= 0.2 m/s, time horizon 5 s)"
+)
+
+
+def run_baseline(
+    families: Sequence[tuple[str, Seeds]], *, actuator: str | None = None
+) -> list[dict]:
+    """ORCA (:func:`tools.orca.run_orca`) on every (family, seed) of the plan.
+
+    ``actuator`` is ignored by ORCA (it drives holonomically) but recorded.
+
+    Raises:
+        tools.orca.BaselineError: pyrvo is missing.
+    """
+    from tools.orca import run_orca
+
+    out = []
+    for name, seeds in families:
+        for seed in seed_list(seeds):
+            result = run_orca(family(name).generate(seed))
+            out.append({"family": name, "seed": seed, "actuator": actuator, **result})
+    return out
+
+
+def baseline_table(results: Sequence[dict], baseline: Sequence[dict]) -> str:
+    """Per family: ORCA's success and median makespan, each variant's median makespan
+    and its ratio to ORCA's over the seeds both finished (every robot at its goal)."""
+    ours = makespans(results)
+    variants = list(dict.fromkeys(r["variant"] for r in results))
+    families = list(dict.fromkeys(b["family"] for b in baseline))
+    head = "| family | ORCA success | ORCA contacts | ORCA median makespan (s) |"
+    for v in variants:
+        head += f" {v} median makespan (s) | {v} / ORCA |"
+    lines = [head, "|---|" + "---:|" * (3 + 2 * len(variants))]
+    for f in families:
+        runs = [b for b in baseline if b["family"] == f]
+        orca = {b["seed"]: b["makespan"] for b in runs}
+        ok = sum(1 for b in runs if b["success"])
+        cells = [
+            f"{ok}/{len(runs)}",
+            str(sum(b["contacts"] for b in runs)),
+            _num(_median([m for m in orca.values() if m is not None]), ".1f"),
+        ]
+        for v in variants:
+            mine = ours.get((v, f), {})
+            both = [s for s in mine if mine[s] is not None and orca.get(s) is not None]
+            mm = _median([m for m in mine.values() if m is not None])
+            ratio = (
+                _median([mine[s] for s in both]) / _median([orca[s] for s in both])
+                if both
+                else None
+            )
+            cells += [_num(mm, ".1f"), _num(ratio, ".2f") + (f" ({len(both)})" if both else "")]
+        lines.append(f"| {f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------
@@ -271,7 +371,13 @@ def machine() -> dict:
     }
 
 
-def markdown_report(rows: Sequence[dict], meta: dict) -> str:
+def markdown_report(
+    rows: Sequence[dict],
+    meta: dict,
+    *,
+    results: Sequence[dict] = (),
+    baseline: Sequence[dict] | None = None,
+) -> str:
     """The whole markdown file: how it was made, the overview and the full table."""
     m = meta.get("machine", {})
     lines = [
@@ -302,21 +408,39 @@ def markdown_report(rows: Sequence[dict], meta: dict) -> str:
         "see docs/suite.md.",
         "",
     ]
+    if baseline:
+        lines += [
+            "## Baseline: ORCA (oracle)",
+            "",
+            baseline_table(results, baseline),
+            "",
+            ORACLE_NOTE + ". Makespan: the time the last robot reached its goal, median "
+            "over the seeds where every robot did; the ratio is of the medians over the "
+            "seeds both finished (their number in brackets).",
+            "",
+        ]
     return "\n".join(lines)
 
 
 def write_outputs(
-    results: Sequence[dict], meta: dict, *, json_path: Path | None, md_path: Path | None
+    results: Sequence[dict],
+    meta: dict,
+    *,
+    json_path: Path | None,
+    md_path: Path | None,
+    baseline: Sequence[dict] | None = None,
 ) -> list[dict]:
     """Aggregate ``results`` and write the JSON and markdown files given; return the rows."""
     rows = aggregate(results)
     if json_path is not None:
         doc = {"meta": meta, "rows": rows, "runs": list(results)}
+        if baseline is not None:
+            doc["baseline"] = list(baseline)
         tmp = json_path.with_name(json_path.name + ".tmp")
         tmp.write_text(json.dumps(doc, indent=1))
         tmp.replace(json_path)
     if md_path is not None:
-        md_path.write_text(markdown_report(rows, meta))
+        md_path.write_text(markdown_report(rows, meta, results=results, baseline=baseline))
     return rows
 
 
@@ -589,6 +713,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"{', '.join(ACTUATOR_MODELS)}); default: the scene's own (ideal)",
     )
     add_set_argument(parser, scope="every robot of every variant")
+    parser.add_argument(
+        "--baseline",
+        choices=("orca",),
+        help="also run ORCA on every scene (an oracle: exact neighbour states, holonomic; "
+        "needs pyrvo) and add its success and makespan columns",
+    )
     parser.add_argument("--list", action="store_true", help="print the plan and exit")
 
 
@@ -642,7 +772,7 @@ def main(args: argparse.Namespace) -> int:
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": machine(),
         "variants": variants,
-        "families": dict(families),
+        "families": {n: list(seed_list(k)) for n, k in families},
         "actuator": args.actuator or "scene's own (ideal)",
         "runs_total": len(specs),
         "runs_done": 0,
@@ -651,11 +781,22 @@ def main(args: argparse.Namespace) -> int:
     }
     t0 = time.monotonic()
     collected: list[dict] = []
+    baseline = None
+    if args.baseline == "orca":
+        from tools.orca import BaselineError
+
+        try:
+            baseline = run_baseline(families, actuator=args.actuator)
+        except BaselineError as exc:
+            print(f"error: --baseline orca: {exc}", file=sys.stderr)
+            return 2
+        ok = sum(1 for b in baseline if b["success"])
+        print(f"ORCA baseline: {ok}/{len(baseline)} scenes succeeded", file=sys.stderr)
 
     def on_result(_i: int, result: dict) -> None:
         collected.append(result)
         meta.update(runs_done=len(collected), wall_s=time.monotonic() - t0)
-        write_outputs(collected, meta, json_path=json_path, md_path=md_path)
+        write_outputs(collected, meta, json_path=json_path, md_path=md_path, baseline=baseline)
 
     bar = ProgressBar(costs)
     bar.start()
@@ -672,8 +813,12 @@ def main(args: argparse.Namespace) -> int:
     finally:
         bar.stop()
     meta.update(partial=interrupted, runs_done=len(results), wall_s=time.monotonic() - t0)
-    rows = write_outputs(results, meta, json_path=json_path, md_path=md_path)
+    rows = write_outputs(results, meta, json_path=json_path, md_path=md_path, baseline=baseline)
     print(markdown_table(rows))
+    if baseline:
+        print()
+        print(baseline_table(results, baseline))
+        print(ORACLE_NOTE)
     if interrupted:
         print(f"interrupted after {len(results)}/{len(specs)} runs", file=sys.stderr)
         return 130
