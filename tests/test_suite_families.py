@@ -21,7 +21,7 @@ from tools.suite_families import (
     placement_problems,
     swap_radius,
 )
-from world.scenario import Circle, Polygon, RobotSpec, load_scenario, parse_scenario
+from world.scenario import Circle, Polygon, RobotSpec, Segment, load_scenario, parse_scenario
 
 SWAPS = [f"swap-{n}" for n in SWAP_SIZES]
 
@@ -244,3 +244,40 @@ def test_a_seed_range_runs_those_seeds_only():
 def test_family_list_errors_name_the_problem(text):
     with pytest.raises(FamilyError):
         parse_families(text, default_seeds=3)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_room_crowd_has_8_to_12_robots_walls_and_pillars(seed):
+    sc = generate("room-crowd", seed)
+    assert 8 <= len(sc.robots) <= 12
+    assert sum(isinstance(o, Segment) for o in sc.obstacles) == 4
+    assert 2 <= sum(isinstance(o, Circle) for o in sc.obstacles) <= 4
+    assert all(math.dist(r.start[:2], r.goal) >= 1.5 for r in sc.robots)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_door_queue_sends_every_robot_through_the_one_door(seed):
+    sc = generate("door-queue", seed)
+    sides = [(r.start[0] < 0, r.goal[0] < 0) for r in sc.robots]
+    assert all(a != b for a, b in sides)  # every robot changes rooms
+    left = sum(a for a, _ in sides)
+    assert left == len(sc.robots) - left and 2 <= left <= 3
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_intersection_robots_drive_to_the_opposite_arm(seed):
+    sc = generate("intersection", seed)
+    assert 3 <= len(sc.robots) <= 4
+    for r in sc.robots:
+        assert math.hypot(*r.start[:2]) > 1.4 and math.hypot(*r.goal) > 1.4
+        # the goal is across the crossing: start and goal on opposite sides of the centre
+        assert r.start[0] * r.goal[0] + r.start[1] * r.goal[1] < 0
+
+
+def test_pillar_swap_seed_0_is_symmetric_around_its_pillar():
+    sc = generate("pillar-swap", 0)
+    (pillar,) = sc.obstacles
+    assert isinstance(pillar, Circle) and pillar.center == (0.0, 0.0)
+    for r in sc.robots:
+        assert r.goal == pytest.approx((-r.start[0], -r.start[1]))
+        assert math.hypot(*r.start[:2]) - pillar.radius >= 0.9 - 1e-9

@@ -20,6 +20,14 @@ Families (see docs/suite.md for the geometry and the reasons behind the numbers)
 * ``trap-random``: one robot, a random U, C or L between start and goal
   (shape ``U, C, L`` by ``seed % 3``).
 * ``mixed``: a few random discs and boxes inside a ring; 4-6 robots cross it.
+* ``room-crowd``: a walled room (3.6-4.4 x 3.0-3.6 m) with 2-4 pillars; 8-12 robots
+  from random starts to random goals >= 1.5 m away.
+* ``door-queue``: two rooms joined by one 0.8-1.0 m door; 2-3 robots on each side all
+  change rooms, so they queue at the door from both sides.
+* ``intersection``: two 1.1-1.4 m corridors crossing at right angles; a robot from the
+  end of each arm (3 or 4 arms) drives to the end of the opposite arm.
+* ``pillar-swap``: 4-8 robots swap to the antipodes around a central pillar
+  (radius 0.25-0.45 m); seed 0 is six robots, exactly symmetric.
 
 Units: metres, seconds, radians. Parameter sets: the paper's ``moving`` set for
 every scene with several robots, the ``static`` set for one robot among static
@@ -476,6 +484,194 @@ def _mixed(rng: np.random.Generator, seed: int) -> Scenario:
     )
 
 
+def _walls(half_x: float, half_y: float) -> list[Obstacle]:
+    """The four walls (segments) of the room ``[-half_x, half_x] x [-half_y, half_y]`` (m)."""
+    corners = [(-half_x, -half_y), (half_x, -half_y), (half_x, half_y), (-half_x, half_y)]
+    return [Segment(a=corners[k], b=corners[(k + 1) % 4]) for k in range(4)]
+
+
+def _spread(
+    rng: np.random.Generator,
+    n: int,
+    draw: Callable[[], tuple[float, float]],
+    fits: Callable[[tuple[float, float]], bool],
+    *,
+    apart: float = 0.6,
+    taken: Sequence[tuple[float, float]] = (),
+) -> list[tuple[float, float]] | None:
+    """``n`` points from ``draw()`` that ``fits`` and lie ``apart`` m from each other and
+    from ``taken``; None when 200 draws per point do not find them."""
+    del rng  # the draws come from ``draw``; kept for the generators' uniform signature
+    out: list[tuple[float, float]] = []
+    for _ in range(n):
+        for _ in range(200):
+            p = draw()
+            if fits(p) and all(math.dist(p, q) >= apart for q in (*out, *taken)):
+                out.append(p)
+                break
+        else:
+            return None
+    return out
+
+
+def _room_crowd(rng: np.random.Generator, seed: int) -> Scenario:
+    """A walled room with 2-4 pillars; 8-12 robots from random starts to random goals."""
+    half_x, half_y = rng.uniform(1.8, 2.2), rng.uniform(1.5, 1.8)
+    n = int(rng.integers(8, 13))
+    obstacles = _walls(half_x, half_y)
+    pillars: list[tuple[tuple[float, float], float]] = []
+    for _ in range(int(rng.integers(2, 5))):
+        for _ in range(50):
+            c = (rng.uniform(-half_x + 0.9, half_x - 0.9), rng.uniform(-half_y + 0.9, half_y - 0.9))
+            r = rng.uniform(0.1, 0.2)
+            # gaps >= 0.7 m between pillars: room for a robot and its margin
+            if all(math.dist(c, o) - r - b >= 0.7 for o, b in pillars):
+                pillars.append((c, r))
+                obstacles.append(Circle(center=c, radius=r))
+                break
+
+    def draw() -> tuple[float, float]:
+        return (rng.uniform(-half_x + 0.4, half_x - 0.4), rng.uniform(-half_y + 0.4, half_y - 0.4))
+
+    def free(p: tuple[float, float]) -> bool:
+        return all(math.dist(p, c) - r >= 0.4 for c, r in pillars)
+
+    starts = _spread(rng, n, draw, free) or []
+    goals: list[tuple[float, float]] = []
+    for a in starts:
+        pick = _spread(
+            rng, 1, draw, lambda g, a=a: free(g) and math.dist(a, g) >= 1.5, taken=goals
+        )
+        if pick is None:
+            break
+        goals += pick
+    robots = [
+        RobotSpec(name=f"tb{k}", start=(*a, rng.uniform(-math.pi, math.pi)), goal=g)
+        for k, (a, g) in enumerate(zip(starts, goals, strict=False))
+    ]
+    if len(robots) < n:
+        raise ScenarioError([f"placed only {len(robots)} of {n} robots"], source="room-crowd")
+    trip = max(math.dist(a, g) for a, g in zip(starts, goals, strict=True))
+    return build_scenario(
+        name=f"room_crowd_s{seed}",
+        description=f"{n} robots cross a {2 * half_x:.1f} x {2 * half_y:.1f} m walled room "
+        f"with {len(pillars)} pillars, random starts and goals",
+        duration=crossing_duration(trip + 2.0, least=60.0),
+        filter=filter_table("moving"),
+        obstacles=obstacles,
+        robots=robots,
+    )
+
+
+def _door_queue(rng: np.random.Generator, seed: int) -> Scenario:
+    """Two rooms joined by one door; 2-3 robots on each side all change rooms."""
+    half_x, half_y = 2.6, 1.4
+    wall, door = rng.uniform(0.1, 0.2), rng.uniform(0.8, 1.0)
+    door_y = rng.uniform(-0.2, 0.2)
+    t, top, bottom = wall / 2.0, door_y + door / 2.0, door_y - door / 2.0
+    obstacles = _walls(half_x, half_y)
+    obstacles.append(Polygon(vertices=((-t, top), (t, top), (t, half_y), (-t, half_y))))
+    obstacles.append(Polygon(vertices=((-t, -half_y), (t, -half_y), (t, bottom), (-t, bottom))))
+    per_side = int(rng.integers(2, 4))
+
+    def side(sign: float) -> Callable[[], tuple[float, float]]:
+        return lambda: (
+            sign * rng.uniform(0.8, half_x - 0.4),
+            rng.uniform(-half_y + 0.4, half_y - 0.4),
+        )
+
+    def anywhere(_p: tuple[float, float]) -> bool:
+        return True
+
+    left = _spread(rng, per_side, side(-1), anywhere) or []
+    right = _spread(rng, per_side, side(1), anywhere) or []
+    to_right = _spread(rng, per_side, side(1), anywhere) or []
+    to_left = _spread(rng, per_side, side(-1), anywhere) or []
+    if min(len(left), len(right), len(to_right), len(to_left)) < per_side:
+        raise ScenarioError(["could not place the robots"], source="door-queue")
+    robots = []
+    pairs = [*zip(left, to_right, strict=True), *zip(right, to_left, strict=True)]
+    for k, (a, g) in enumerate(pairs):
+        heading = (0.0 if a[0] < 0 else math.pi) + rng.uniform(-0.5, 0.5)
+        robots.append(RobotSpec(name=f"tb{k}", start=(*a, heading), goal=g))
+    trip = max(math.dist(r.start[:2], r.goal) for r in robots)
+    return build_scenario(
+        name=f"door_queue_s{seed}",
+        description=f"{2 * per_side} robots change rooms through one {door:.2f} m door "
+        f"in a {wall:.2f} m wall, {per_side} from each side",
+        duration=crossing_duration(trip + 2.0 * per_side, least=60.0),
+        filter=filter_table("moving"),
+        obstacles=obstacles,
+        robots=robots,
+    )
+
+
+def _intersection(rng: np.random.Generator, seed: int) -> Scenario:
+    """Two corridors crossing at right angles; a robot from the end of each arm drives
+    to the end of the opposite arm (3 or 4 robots)."""
+    width = rng.uniform(1.1, 1.4)
+    arm = rng.uniform(2.0, 2.4)
+    w = width / 2.0
+    obstacles: list[Obstacle] = []
+    for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):  # the corner walls of each quadrant
+        obstacles.append(Segment(a=(sx * w, sy * w), b=(sx * arm, sy * w)))
+        obstacles.append(Segment(a=(sx * w, sy * w), b=(sx * w, sy * arm)))
+    for angle in (0.0, math.pi / 2, math.pi, 3 * math.pi / 2):  # the arms' end walls
+        ends = _transform([(arm, -w), (arm, w)], angle, (0.0, 0.0))
+        obstacles.append(Segment(a=ends[0], b=ends[1]))
+    arms = [0.0, math.pi / 2, math.pi, 3 * math.pi / 2]
+    if rng.uniform() < 0.5:
+        arms.pop(int(rng.integers(0, 4)))
+    robots = []
+    for k, angle in enumerate(arms):
+        lateral = rng.uniform(-0.15, 0.15)
+        start = _transform([(arm - 0.5, lateral)], angle, (0.0, 0.0))[0]
+        goal = _transform([(-(arm - 0.5), lateral)], angle, (0.0, 0.0))[0]
+        heading = angle + math.pi + rng.uniform(-0.2, 0.2)
+        robots.append(RobotSpec(name=f"tb{k}", start=(*start, heading), goal=goal))
+    return build_scenario(
+        name=f"intersection_s{seed}",
+        description=f"two {width:.2f} m corridors cross; {len(robots)} robots drive through "
+        "the crossing to the opposite arm",
+        duration=crossing_duration(2 * arm, least=60.0),
+        filter=filter_table("moving"),
+        obstacles=obstacles,
+        robots=robots,
+    )
+
+
+def _pillar_swap(rng: np.random.Generator, seed: int) -> Scenario:
+    """4-8 robots on a circle swap to the antipodes around a central pillar; seed 0
+    exactly symmetric, seeds >= 1 perturbed as the swaps are."""
+    n = 4 + 2 * int(rng.integers(0, 3)) if seed else 6
+    pillar = rng.uniform(0.25, 0.45) if seed else 0.35
+    radius = max(swap_radius(n), pillar + 0.9)
+    robots = []
+    for k in range(n):
+        angle = math.pi / 2 + 2 * math.pi * k / n
+        x, y = _clean(radius * math.cos(angle)), _clean(radius * math.sin(angle))
+        dx = dy = dth = 0.0
+        if seed:
+            rho = PERTURB_XY * math.sqrt(rng.uniform())
+            phi = rng.uniform(0.0, 2 * math.pi)
+            dx, dy = rho * math.cos(phi), rho * math.sin(phi)
+            dth = rng.uniform(-PERTURB_HEADING, PERTURB_HEADING)
+        heading = math.atan2(-y, -x)
+        robots.append(
+            RobotSpec(name=f"tb{k}", start=(x + dx, y + dy, heading + dth), goal=(-x, -y))
+        )
+    what = "exactly symmetric" if not seed else f"perturbed (seed {seed})"
+    return build_scenario(
+        name=f"pillar_swap_s{seed}",
+        description=f"{n} robots on a circle of radius {radius:.2f} m swap around a pillar "
+        f"of radius {pillar:.2f} m, {what}",
+        duration=crossing_duration(math.pi * radius + 1.0, least=40.0),
+        filter=filter_table("moving"),
+        obstacles=[Circle(center=(0.0, 0.0), radius=pillar)],
+        robots=robots,
+    )
+
+
 # ---------------------------------------------------------------------------
 # The registry
 # ---------------------------------------------------------------------------
@@ -534,6 +730,16 @@ def _registry() -> dict[str, Family]:
         ),
         Family("trap-random", "one robot, a random U, C or L trap", _trap_random),
         Family("mixed", "4-6 robots crossing among random discs and boxes", _mixed),
+        Family(
+            "room-crowd",
+            "8-12 robots, random starts and goals, in a walled room with pillars",
+            _room_crowd,
+        ),
+        Family(
+            "door-queue", "2-3 robots from each side change rooms through one door", _door_queue
+        ),
+        Family("intersection", "3-4 robots through a crossing of two corridors", _intersection),
+        Family("pillar-swap", "4-8 robots swap around a central pillar", _pillar_swap),
     ]
     return {f.name: f for f in families}
 
