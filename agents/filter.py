@@ -43,14 +43,14 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
-from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step, yield_or_push
+from agents.direction import DEFAULT_CONFIG
 from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
+from agents.policy import Policy
 from agents.qp import CbfQp
 from agents.scan import RayTable, read_scan
 from agents.scan_filter import median_filter_scan
-from agents.standstill import StandstillState, standstill_step
 from agents.unicycle import si_to_unicycle
 
 
@@ -87,7 +87,9 @@ class StepRecord:
     ``k_cir``/``k_sts`` are diagnostic only for ``cbf-qp`` (no circulation row).
     ``points`` are the kept GP training points (N, 2), world frame, and ``beta`` (N,)
     their GP weights: ``agents.gp.evaluate(points, beta, queries, ...)`` is h anywhere.
-    ``solve_time_us`` is the wall time of the whole step.
+    ``solve_time_us`` is the wall time of the whole step. ``mode`` and ``event``: the
+    ce-cbf policy's mode after the step and what changed it (:mod:`agents.policy`;
+    empty for the variants without the policy, and ``event`` on steps it did not run).
     """
 
     variant: str
@@ -111,6 +113,8 @@ class StepRecord:
     qp_iterations: int = 0
     qp_solver: str = ""
     solve_time_us: float = 0.0
+    mode: str = ""
+    event: str = ""
 
 
 class _Steepest:
@@ -168,6 +172,7 @@ class SafetyFilter:
         )
         self._b = params.b
         self.policy_config = DEFAULT_CONFIG
+        self.policy = Policy(int(seed), self.policy_config)
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self.seed = int(seed)
@@ -179,8 +184,7 @@ class SafetyFilter:
         The standstill coin's draw count restarts too: a reset filter repeats itself.
         """
         self.hold_state = HoldState()
-        self.policy_state = PolicyState()
-        self.standstill = StandstillState()
+        self.policy.reset()
         self._prev_u = (0.0, 0.0)
         self._qp.reset()
 
@@ -208,7 +212,10 @@ class SafetyFilter:
             ``((v, omega), record)``: unicycle command (m/s, rad/s), always finite.
         """
         t0 = time.perf_counter_ns()
+        self._event = ""
         rec = self._step(ranges, pose, goal, scan_pose)
+        if self.spec.policy:
+            rec.mode, rec.event = self.policy.mode, self._event
         rec.solve_time_us = (time.perf_counter_ns() - t0) * 1e-3
         return (rec.v, rec.omega), rec
 
@@ -282,7 +289,7 @@ class SafetyFilter:
         # holding (release) or with the goal within range (no hold); ~9 us.
         reach = p.robot_radius + cfg.sight_margin
         goal_near = dist + reach <= self.max_range
-        ahead = (self.policy_state.hold or goal_near) and way_is_clear(
+        ahead = (self.policy.state.hold or goal_near) and way_is_clear(
             directions * ranges,
             complex(rx - ox, ry - oy),
             complex(goal[0] - ox, goal[1] - oy),
@@ -290,41 +297,21 @@ class SafetyFilter:
             max_range=self.max_range,
             partial=True,
         )
-        self.policy_state, k_cir = policy_step(
-            self.policy_state,
+        out = self.policy.step(
             k_cir_free=k_free,
             goal_distance=dist,
             unom=unom,
             grad=grad,
+            robot=robot,
             dt=STEP_PERIOD,
             hold_release=p.hold_release,
             hold_threshold=p.hold_threshold,
             goal_in_view=ahead and goal_near,
             way_ahead_clear=ahead,
-            config=cfg,
         )
-        self.standstill = standstill_step(
-            self.standstill,
-            x=rx,
-            y=ry,
-            goal_distance=dist,
-            dt=STEP_PERIOD,
-            seed=self.seed,
-            still_distance=cfg.still_distance,
-            still_time=cfg.still_time,
-            yield_time=cfg.yield_time,
-            goal_tolerance=cfg.still_goal_tolerance,
-        )
-        if self.standstill.mode:
-            self.policy_state, k_cir = yield_or_push(
-                self.policy_state,
-                k_cir,
-                mode=self.standstill.mode,
-                k_cir_free=k_free,
-                goal_distance=dist,
-            )
-        self.hold_state = HoldState(self.policy_state.hold, self.policy_state.d0)
-        return k_cir
+        self._event = out.event
+        self.hold_state = HoldState(self.policy.state.hold, self.policy.state.d0)
+        return out.k_cir
 
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
         p = self.params
@@ -396,7 +383,7 @@ class SafetyFilter:
                     k_free, dist, (unx, uny), (ghx, ghy), directions, reading.ranges,
                     robot=(px, py), origin=(sx, sy), goal=(gxg, gyg),
                 )  # fmt: skip
-                theta_cir = self.policy_state.sign * (math.pi / 2.0)
+                theta_cir = self.policy.state.sign * (math.pi / 2.0)
             else:
                 k_cir = self._published_hold_step(k_free, dist)
                 theta_cir = spec.theta_cir

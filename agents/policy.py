@@ -1,0 +1,170 @@
+"""The ce-cbf policy in one place: explicit modes over the hold rule and the standstill rule.
+
+The rules themselves are unchanged: the hold, its sense and its release
+(:mod:`agents.direction`), the straight-way test that ends or forbids a hold
+(:mod:`agents.line_of_sight`, evaluated by the filter and passed in) and the
+standstill coin (:mod:`agents.standstill`). :class:`Policy` owns their state, runs
+them in the filter's order and names what the robot is doing and what changed:
+
+========  =================================================================
+mode      meaning
+========  =================================================================
+free      no hold: k_cir from the published formula, the sense from u_nom
+hold      a hold (k_cir = 1, sense +pi/2) begun with no stalled hold before
+escape    a hold after a stalled hold: the other sense, doubled patience
+yield     the standstill coin said yield: held for ``yield_time`` s
+push      the standstill coin said push: no hold for ``yield_time`` s
+========  =================================================================
+
+Transitions (the event recorded on the step it happens):
+
+=================  ==============  ===================================================
+from               to              event: when
+=================  ==============  ===================================================
+free               hold / escape   ``hold``: k_cir_free > 1 - eps_c (escape: after a
+                                   stall, ``escapes`` odd turns the sense round)
+hold / escape      free            ``progress``: d < d0 - min(eps_d, f d0);
+                                   ``clear``: the way ahead is free and d <= d0;
+                                   ``goal_in_view``: the goal is in sight
+hold / escape      escape / free   ``stall``: no new closest approach for
+                                   ``stall * 2**escapes`` s
+any                yield / push    ``yield`` / ``push``: still for ``still_time`` s
+yield / push       by the rules    (none): ``yield_time`` s ran out
+=================  ==============  ===================================================
+
+Several events in one step are joined with ``+``. Units: m, m/s, s.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from agents.direction import (
+    DEFAULT_CONFIG,
+    PolicyConfig,
+    PolicyState,
+    policy_step,
+    yield_or_push,
+)
+from agents.standstill import PUSH, YIELD, StandstillState, standstill_step
+
+#: The modes, as recorded.
+FREE, HOLD, ESCAPE, YIELDING, PUSHING = "free", "hold", "escape", "yield", "push"
+MODES: tuple[str, ...] = (FREE, HOLD, ESCAPE, YIELDING, PUSHING)
+
+
+class PolicyOutput(NamedTuple):
+    """One step's answer: ``k_cir`` to use, circulation ``sign`` (+1: theta_cir = +pi/2,
+    -1: -pi/2), the ``mode`` after the step and the ``event`` that changed it ("" if
+    none)."""
+
+    k_cir: float
+    sign: int
+    mode: str
+    event: str
+
+
+class Policy:
+    """The state of one robot's ce-cbf policy, stepped once per filter step.
+
+    Args:
+        seed: the robot's standstill seed (:func:`agents.standstill.robot_seed`).
+        config: the policy's numbers.
+    """
+
+    def __init__(self, seed: int, config: PolicyConfig = DEFAULT_CONFIG) -> None:
+        self.seed = int(seed)
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        """No hold, nothing stood still, no coin drawn: a reset policy repeats itself."""
+        self.state = PolicyState()
+        self.standstill = StandstillState()
+        self.mode = FREE
+
+    def step(
+        self,
+        *,
+        k_cir_free: float,
+        goal_distance: float,
+        unom: tuple[float, float],
+        grad: tuple[float, float],
+        robot: tuple[float, float],
+        dt: float,
+        hold_release: float,
+        hold_threshold: float,
+        goal_in_view: bool,
+        way_ahead_clear: bool,
+    ) -> PolicyOutput:
+        """One step (arguments as :func:`agents.direction.policy_step`; ``robot`` is the
+        centre (m), for the standstill rule)."""
+        cfg, before = self.config, self.state
+        state, k_cir = policy_step(
+            before,
+            k_cir_free=k_cir_free,
+            goal_distance=goal_distance,
+            unom=unom,
+            grad=grad,
+            dt=dt,
+            hold_release=hold_release,
+            hold_threshold=hold_threshold,
+            goal_in_view=goal_in_view,
+            way_ahead_clear=way_ahead_clear,
+            config=cfg,
+        )
+        events = _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
+        draws = self.standstill.draws
+        self.standstill = standstill_step(
+            self.standstill,
+            x=robot[0],
+            y=robot[1],
+            goal_distance=goal_distance,
+            dt=dt,
+            seed=self.seed,
+            still_distance=cfg.still_distance,
+            still_time=cfg.still_time,
+            yield_time=cfg.yield_time,
+            goal_tolerance=cfg.still_goal_tolerance,
+        )
+        still = self.standstill.mode
+        if still:
+            state, k_cir = yield_or_push(
+                state, k_cir, mode=still, k_cir_free=k_cir_free, goal_distance=goal_distance
+            )
+            if self.standstill.draws != draws:
+                events.append(YIELDING if still == YIELD else PUSHING)
+        self.state = state
+        if still == YIELD:
+            self.mode = YIELDING
+        elif still == PUSH:
+            self.mode = PUSHING
+        elif state.hold:
+            self.mode = ESCAPE if state.escapes else HOLD
+        else:
+            self.mode = FREE
+        return PolicyOutput(k_cir, state.sign, self.mode, "+".join(events))
+
+
+def _hold_events(
+    before: PolicyState,
+    after: PolicyState,
+    d: float,
+    hold_release: float,
+    cfg: PolicyConfig,
+    goal_in_view: bool,
+) -> list[str]:
+    """What the hold rule did between ``before`` and ``after`` (see the module table)."""
+    events = []
+    if before.hold and (not after.hold or after.d0 != before.d0 or after.escapes > before.escapes):
+        if goal_in_view:
+            events.append("goal_in_view")
+        elif after.escapes > before.escapes:
+            events.append("stall")
+        elif d < before.d0 - min(hold_release, cfg.release_fraction * before.d0):
+            events.append("progress")
+        else:
+            events.append("clear")
+    if after.hold and (not before.hold or events):
+        events.append("hold")
+    return events

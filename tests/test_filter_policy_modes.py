@@ -1,0 +1,112 @@
+"""agents/policy.py: the ce-cbf policy's explicit modes and transition events, over the
+unchanged hold and standstill rules (agents/direction.py, agents/standstill.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step, yield_or_push
+from agents.filter import SafetyFilter
+from agents.params import FilterParams
+from agents.policy import ESCAPE, FREE, HOLD, MODES, Policy
+from agents.standstill import StandstillState, standstill_step
+
+DT = 0.02
+EPS_D, THRESHOLD = 0.3, 0.99
+
+
+def _step(policy: Policy, *, k=0.0, d=2.0, at=(0.0, 0.0), view=False, clear=False):
+    return policy.step(
+        k_cir_free=k,
+        goal_distance=d,
+        unom=(0.2, 0.0),
+        grad=(-1.0, 0.0),
+        robot=at,
+        dt=DT,
+        hold_release=EPS_D,
+        hold_threshold=THRESHOLD,
+        goal_in_view=view,
+        way_ahead_clear=clear,
+    )
+
+
+def test_a_hold_begins_and_ends_by_progress():
+    policy = Policy(seed=1)
+    out = _step(policy, k=0.995, d=2.0)
+    assert (out.mode, out.event, out.k_cir, out.sign) == (HOLD, "hold", 0.995, 1)
+    assert _step(policy, k=0.5, d=1.9, at=(0.1, 0.0)).event == ""  # still held
+    out = _step(policy, k=0.5, d=1.6, at=(0.4, 0.0))
+    assert (out.mode, out.event) == (FREE, "progress")
+
+
+def test_the_goal_in_view_ends_a_hold():
+    policy = Policy(seed=1)
+    _step(policy, k=0.995)
+    out = _step(policy, k=0.5, at=(0.1, 0.0), view=True, clear=True)
+    assert (out.mode, out.event) == (FREE, "goal_in_view")
+
+
+def test_a_stalled_hold_turns_into_an_escape_the_other_way():
+    policy = Policy(seed=1)
+    _step(policy, k=0.995)
+    out = None
+    for k in range(int(DEFAULT_CONFIG.stall / DT) + 2):
+        # it orbits (moves, so the standstill rule stays out) without getting closer
+        out = _step(policy, k=0.995, at=(0.1 * np.cos(k / 20), 0.1 * np.sin(k / 20)))
+        if out.event:
+            break
+    assert (out.mode, out.event, out.sign) == (ESCAPE, "stall+hold", -1)
+
+
+def test_standing_still_draws_a_coin_yield_or_push():
+    policy = Policy(seed=7)
+    events = {_step(policy, k=0.2).event for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2)}
+    assert events & {"yield", "push"}
+    assert policy.mode in ("yield", "push")
+
+
+def test_the_policy_is_the_rules_it_wraps_step_for_step():
+    """Behaviour-preserving: the same k_cir and states as the rules composed by hand."""
+    rng = np.random.default_rng(3)
+    policy = Policy(seed=11)
+    state, still = PolicyState(), StandstillState()
+    cfg = DEFAULT_CONFIG
+    x = y = 0.0
+    d = 3.0
+    for _ in range(3000):
+        k = float(rng.choice([0.2, 0.995, 0.6]))
+        d = max(0.0, d + rng.uniform(-0.01, 0.008))
+        x, y = x + rng.uniform(-0.004, 0.004), y + rng.uniform(-0.004, 0.004)
+        view, clear = bool(rng.uniform() < 0.05), bool(rng.uniform() < 0.1)
+        unom, grad = tuple(rng.normal(size=2)), tuple(rng.normal(size=2))
+        out = policy.step(
+            k_cir_free=k, goal_distance=d, unom=unom, grad=grad, robot=(x, y), dt=DT,
+            hold_release=EPS_D, hold_threshold=THRESHOLD, goal_in_view=view,
+            way_ahead_clear=clear,
+        )  # fmt: skip
+        state, k_cir = policy_step(
+            state, k_cir_free=k, goal_distance=d, unom=unom, grad=grad, dt=DT,
+            hold_release=EPS_D, hold_threshold=THRESHOLD, goal_in_view=view,
+            way_ahead_clear=clear, config=cfg,
+        )  # fmt: skip
+        still = standstill_step(
+            still, x=x, y=y, goal_distance=d, dt=DT, seed=11,
+            still_distance=cfg.still_distance, still_time=cfg.still_time,
+            yield_time=cfg.yield_time, goal_tolerance=cfg.still_goal_tolerance,
+        )  # fmt: skip
+        if still.mode:
+            state, k_cir = yield_or_push(
+                state, k_cir, mode=still.mode, k_cir_free=k, goal_distance=d
+            )
+        assert (out.k_cir, out.sign) == (k_cir, state.sign)
+        assert policy.state == state and policy.standstill == still
+        assert out.mode in MODES
+
+
+def test_the_filter_records_the_mode_and_only_ce_cbf_has_one():
+    ranges = np.full(360, 0.5, dtype=np.float32)
+    ranges[170:190] = 0.25  # a wall behind, nothing ahead
+    for variant, expect in (("ce-cbf", FREE), ("ce-cbf-paper", "")):
+        f = SafetyFilter(FilterParams(variant=variant), rays=360, max_range=0.5)
+        rec = f.step_si(ranges, (0.0, 0.0, 0.0), (2.0, 0.0))
+        assert rec.mode == expect and rec.event == ""
