@@ -43,7 +43,6 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
-from agents.direction import DEFAULT_CONFIG
 from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
@@ -171,7 +170,7 @@ class SafetyFilter:
             robot_radius=params.robot_radius,
         )
         self._b = params.b
-        self.policy_config = DEFAULT_CONFIG
+        self.policy_config = params.policy
         self.policy = Policy(int(seed), self.policy_config)
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._origin = np.zeros(2)  # scan origin (m), reused buffer

@@ -17,6 +17,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from agents.direction import DEFAULT_CONFIG as _POLICY
+from agents.direction import PolicyConfig
+
 #: Filter variants, selected by name (see :mod:`agents.filter`).
 VARIANTS: tuple[str, ...] = ("cbf-qp", "circulation", "ce-cbf-paper", "ce-cbf")
 
@@ -62,6 +65,10 @@ class FilterParams:
             ``0`` = the variant's default (:data:`DEFAULT_SCAN_MEDIAN`), ``1`` = off
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
             dropped and a circular median over ``k`` rays.
+        tie, stall, progress, release_fraction, sight_margin, climb, still_distance,
+            still_time, yield_time, still_goal_tolerance: the ``ce-cbf`` policy's
+            numbers (:class:`agents.direction.PolicyConfig`, which holds their
+            defaults and meaning; :attr:`policy`); the other variants ignore them.
     """
 
     variant: str = "ce-cbf"
@@ -81,11 +88,26 @@ class FilterParams:
     lookahead: float = 0.06
     p_gain: float = 1.0
     scan_median: int = 0
+    tie: float = _POLICY.tie
+    stall: float = _POLICY.stall
+    progress: float = _POLICY.progress
+    release_fraction: float = _POLICY.release_fraction
+    sight_margin: float = _POLICY.sight_margin
+    climb: float = _POLICY.climb
+    still_distance: float = _POLICY.still_distance
+    still_time: float = _POLICY.still_time
+    yield_time: float = _POLICY.yield_time
+    still_goal_tolerance: float = _POLICY.still_goal_tolerance
 
     def __post_init__(self) -> None:
         _validate(self)
 
     # ---- derived quantities -------------------------------------------------
+    @property
+    def policy(self) -> PolicyConfig:
+        """The ``ce-cbf`` policy's numbers as a :class:`agents.direction.PolicyConfig`."""
+        return PolicyConfig(**{k: getattr(self, k) for k in _POLICY_KEYS})
+
     @property
     def inf_norm_bound(self) -> float:
         """u_m / sqrt(2) (m/s): the published per-axis bound before the margin."""
@@ -175,7 +197,19 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "robot_radius": (0.0, math.inf, True, False),
     "lookahead": (0.0, math.inf, False, False),
     "p_gain": (0.0, math.inf, False, False),
+    "tie": (0.0, 1.0, True, True),
+    "stall": (0.0, math.inf, False, False),
+    "progress": (0.0, math.inf, True, False),
+    "release_fraction": (0.0, 1.0, True, True),
+    "sight_margin": (0.0, math.inf, True, False),
+    "climb": (0.0, 1.0, False, True),
+    "still_distance": (0.0, math.inf, True, False),
+    "still_time": (0.0, math.inf, False, False),
+    "yield_time": (0.0, math.inf, False, False),
+    "still_goal_tolerance": (0.0, math.inf, True, False),
 }
+#: The fields of FilterParams that make its :attr:`FilterParams.policy`.
+_POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))
 
 
 def _interval(lo: float, hi: float, lo_in: bool, hi_in: bool) -> str:

@@ -110,3 +110,20 @@ def test_the_filter_records_the_mode_and_only_ce_cbf_has_one():
         f = SafetyFilter(FilterParams(variant=variant), rays=360, max_range=0.5)
         rec = f.step_si(ranges, (0.0, 0.0, 0.0), (2.0, 0.0))
         assert rec.mode == expect and rec.event == ""
+
+
+def test_the_policy_numbers_are_filter_parameters():
+    from agents.direction import DEFAULT_CONFIG as DEFAULTS
+
+    assert FilterParams().policy == DEFAULTS
+    f = SafetyFilter(FilterParams(stall=8.0, yield_time=1.5), rays=360, max_range=0.5)
+    assert f.policy.config.stall == 8.0 and f.policy.config.yield_time == 1.5
+
+
+def test_an_impossible_policy_number_is_refused_with_its_range():
+    import pytest
+
+    from agents.params import ParamError
+
+    with pytest.raises(ParamError, match=r"release_fraction must be in \[0, 1\]"):
+        FilterParams(release_fraction=1.5)
