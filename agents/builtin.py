@@ -73,7 +73,9 @@ class FilterController:
 
     def step(self, obs: Observation) -> Command:
         f = self._filter_for(int(obs.ranges.shape[0]), float(obs.range_max))
-        _, rec = f.step(obs.ranges, obs.pose, obs.goal, scan_pose=obs.scan_pose)
+        # dt from the stamps, to the nanosecond they carry (0.02 s reads 0.02 exactly)
+        dt = round(float(obs.dt), 9)
+        _, rec = f.step(obs.ranges, obs.pose, obs.goal, scan_pose=obs.scan_pose, dt=dt)
         return self.command(rec)
 
     def command(self, rec: StepRecord) -> Command:

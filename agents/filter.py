@@ -75,7 +75,8 @@ VARIANT_SPECS: dict[str, VariantSpec] = {
     "ce-cbf": VariantSpec(circulation=True, hold=True, policy=True),
 }
 
-#: Control period (s) the ce-cbf policy's timers count in (one step per pose, 50 Hz).
+#: Control period (s) the ce-cbf policy's timers count for a step without a dt (the first after
+#: a reset, open-loop replays); otherwise they count the observations' dt.
 STEP_PERIOD = 0.02
 
 
@@ -198,6 +199,7 @@ class SafetyFilter:
         pose: Sequence[float],
         goal: Sequence[float],
         scan_pose: Sequence[float] | None = None,
+        dt: float | None = None,
     ) -> tuple[tuple[float, float], StepRecord]:
         """One filter step.
 
@@ -207,11 +209,15 @@ class SafetyFilter:
             goal: ``(gx, gy)`` (m).
             scan_pose: pose the scan was taken from (default: ``pose``); ray j points
                 at ``scan_theta + j 2 pi / rays`` from its position.
+            dt: time since the previous step (s), from the observations' stamps: the
+                policy's timers count it. None or <= 0 (the first step after a reset,
+                an open-loop replay): :data:`STEP_PERIOD`.
         Returns:
             ``((v, omega), record)``: unicycle command (m/s, rad/s), always finite.
         """
         t0 = time.perf_counter_ns()
         self._event = ""
+        self._dt = dt if dt is not None and dt > 0.0 else STEP_PERIOD
         rec = self._step(ranges, pose, goal, scan_pose)
         if self.spec.policy:
             rec.mode, rec.event = self.policy.mode, self._event
@@ -302,7 +308,7 @@ class SafetyFilter:
             unom=unom,
             grad=grad,
             robot=robot,
-            dt=STEP_PERIOD,
+            dt=self._dt,
             hold_release=p.hold_release,
             hold_threshold=p.hold_threshold,
             goal_in_view=ahead and goal_near,

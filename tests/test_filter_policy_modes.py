@@ -127,3 +127,26 @@ def test_an_impossible_policy_number_is_refused_with_its_range():
 
     with pytest.raises(ParamError, match=r"release_fraction must be in \[0, 1\]"):
         FilterParams(release_fraction=1.5)
+
+
+def _standing_still(dt: float, steps: int) -> int:
+    """Coins a ce-cbf robot facing a wall, not moving, draws in ``steps`` steps ``dt`` apart."""
+    import dataclasses
+
+    from agents.builtin import CeCbf
+    from agents.controller import Observation
+
+    ctrl = CeCbf()
+    ctrl.reset(seed=5)
+    ranges = np.full(360, np.inf, dtype=np.float32)
+    ranges[-20:] = ranges[:20] = 0.3  # a wall 0.3 m ahead, the goal beyond it
+    base = dataclasses.replace(Observation.example(), goal=(2.0, 0.0), ranges=ranges)
+    for k in range(steps):
+        ctrl.step(dataclasses.replace(base, stamp=k * dt, dt=dt if k else 0.0))
+    return ctrl.filter.policy.standstill.draws
+
+
+def test_the_policy_timers_count_the_observations_dt():
+    # still_time is 3 s: 100 steps are 4 s at 25 Hz, 2 s at 50 Hz
+    assert _standing_still(0.04, 100) >= 1
+    assert _standing_still(0.02, 100) == 0
