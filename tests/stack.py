@@ -181,4 +181,9 @@ def assert_report_matches(
                 assert a[key] is None, (a["name"], key)
             else:
                 assert a[key] == pytest.approx(b[key], abs=1e-9), (a["name"], key)
+        for key, value in b["smoothness"].items():  # the report recomputes it from cmd_vel
+            assert a["smoothness"][key] == pytest.approx(value, rel=1e-9, abs=1e-9), (
+                a["name"],
+                key,
+            )
     return ours, theirs

@@ -130,6 +130,13 @@ def _books(
                 period=dt,
                 reached_at=t_reach[n],
             )
+    for n, s in run.robots.items():  # the commands the world applied at each tick
+        sent = {round(float(t), 9): (float(v), float(w)) for t, v, w in s.cmd}
+        for t in stamps[:-1]:  # the last stamp is the final state: nothing applied
+            v, w = sent.get(round(t, 9), (0.0, 0.0))
+            if not (math.isfinite(v) and math.isfinite(w)):
+                v = w = 0.0
+            books[n].add_command(t=t, v=v, omega=w, period=dt, reached_at=t_reach[n])
     watch = outcome.StallWatch(len(run.robots), dt)
     names = list(run.robots)
     for k, t in enumerate(stamps):

@@ -33,6 +33,7 @@ FILTER = "zencbf_msgs/msg/FilterRecord"
 GOAL = "geometry_msgs/msg/PointStamped"
 MAP = "zencbf_msgs/msg/StaticMap"
 EVENT = "zencbf_msgs/msg/WorldEvent"
+CMD = "geometry_msgs/msg/TwistStamped"
 
 
 @dataclass
@@ -43,7 +44,9 @@ class RobotSeries:
     return (m), shape (n, 2). ``filter``: t, k_cir, hold (0/1), |u|, |u_nom| (m/s), k_sts
     (m/s), controller fault (0/1: status in :data:`world.outcome.FAULT_STATUSES`), shape
     (n, 7). ``goal``: (x, y) in m or None (the last one); ``goals``: every
-    goal message, columns t, x, y, shape (g, 3). ``variant``: the filter's variant.
+    goal message, columns t, x, y, shape (g, 3). ``cmd``: the commands (``cmd_vel``),
+    columns t (the stamp of the pose they answer), v (m/s), omega (rad/s), shape (c, 3).
+    ``variant``: the filter's variant.
     """
 
     name: str
@@ -53,6 +56,7 @@ class RobotSeries:
     goal: tuple[float, float] | None = None
     goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     variant: str = ""
+    cmd: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 @dataclass
@@ -134,7 +138,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
         topics_seen.add(topic)
         if prefix is None:
             prefix = recorded_prefix(reader.metadata, topic)
-        if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT):
+        if schema_name not in (POSE, SCAN, FILTER, GOAL, MAP, EVENT, CMD):
             continue
         try:
             owner, _topic = parse_key(prefix, topic)
@@ -151,7 +155,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
         if schema_name == EVENT:
             events.append(msg)
             continue
-        series = rows.setdefault(owner, {"pose": [], "scan": [], "filter": []})
+        series = rows.setdefault(owner, {"pose": [], "scan": [], "filter": [], "cmd": []})
         t = _stamp_s(msg.header)
         if schema_name == POSE:
             p = msg.pose
@@ -174,6 +178,8 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
                 ]
             )
             variants[owner] = msg.variant
+        elif schema_name == CMD:
+            series["cmd"].append([t, msg.twist.linear.x, msg.twist.angular.z])
         elif schema_name == GOAL:
             goals[owner] = (msg.point.x, msg.point.y)
             goal_log.setdefault(owner, []).append([t, msg.point.x, msg.point.y])
@@ -193,7 +199,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     for name in names:
         if name == "world":
             continue
-        r = rows.get(name, {"pose": [], "scan": [], "filter": []})
+        r = rows.get(name, {"pose": [], "scan": [], "filter": [], "cmd": []})
         robots[name] = RobotSeries(
             name=name,
             pose=_sorted(r["pose"], 4),
@@ -202,6 +208,7 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
             goal=goals.get(name),
             goals=_sorted(goal_log.get(name, []), 3),
             variant=variants.get(name, ""),
+            cmd=_sorted(r["cmd"], 3),
         )
     radius = getattr(static_map, "robot_radius", 0.0) or None
     return RunLog(
