@@ -295,10 +295,13 @@ def select(
 ) -> tuple[dict[str, dict[str, Any]], list[str]]:
     """Each robot's filter table after ``--variant`` and ``--set``; and notes on what was dropped.
 
-    ``variant`` replaces every robot's controller. A table's parameters were written
-    for the controller it names: they are kept when the new controller accepts them
-    (all built-ins share theirs) and dropped otherwise, with a note. ``sets`` then apply
-    to every robot, unchecked here (:func:`check_tables` refuses what does not fit).
+    ``variant`` replaces every robot's controller but those that are part of the scene
+    (a factory with ``part_of_scene = True``, e.g. :class:`agents.traffic.NonReacting`:
+    the traffic a controller under test must cope with; ``sets`` leave them alone too).
+    A table's parameters were written for the controller it names: they are kept when
+    the new controller accepts them (all built-ins share theirs) and dropped otherwise,
+    with a note. ``sets`` then apply to every other robot, unchecked here
+    (:func:`check_tables` refuses what does not fit).
 
     Raises:
         ControllerError: ``variant`` cannot be found.
@@ -311,6 +314,9 @@ def select(
     dropped: set[str] = set()
     for robot, table in tables.items():
         name, params = split_filter_table(table)
+        if _part_of_scene(name):
+            out[robot] = {"variant": name, **params}
+            continue
         if variant is not None and variant != name:
             name = variant
             if accepted is not None:
@@ -325,6 +331,15 @@ def select(
             f"of {variant!r}: not used"
         )
     return out, notes
+
+
+def _part_of_scene(name: str) -> bool:
+    """Whether the controller called ``name`` is part of the scene (kept by ``--variant``);
+    False when it cannot be found (the table's check reports that)."""
+    try:
+        return bool(getattr(resolve(name).factory, "part_of_scene", False))
+    except ControllerError:
+        return False
 
 
 def parse_set_arg(text: str) -> tuple[str, Any]:

@@ -152,7 +152,8 @@ def test_parameter_sets_follow_the_scene():
         scenario = generate(name, 1)
         alone_among_obstacles = len(scenario.robots) == 1 and scenario.obstacles
         expected = static if alone_among_obstacles else moving
-        got = {k: scenario.filter[k] for k in expected}
+        # the robot under test is the first (the traffic family's others do not react)
+        got = {k: scenario.robot_params(scenario.robots[0].name)[k] for k in expected}
         assert _same(got, expected), name
 
 
@@ -281,3 +282,16 @@ def test_pillar_swap_seed_0_is_symmetric_around_its_pillar():
     for r in sc.robots:
         assert r.goal == pytest.approx((-r.start[0], -r.start[1]))
         assert math.hypot(*r.start[:2]) - pillar.radius >= 0.9 - 1e-9
+
+
+def test_traffic_robots_do_not_react_and_stay_under_any_variant():
+    from tools.controllers import with_controllers
+
+    sc = generate("traffic", 1)
+    assert 3 <= len(sc.robots) - 1 <= 4
+    chosen, _ = with_controllers(sc, variant="cbf-qp", sets={"offset": 0.3})
+    assert chosen.robot_params("tb0")["variant"] == "cbf-qp"
+    for r in sc.robots[1:]:
+        expected = {"variant": "agents.traffic:NonReacting", "speed": 0.1}
+        assert chosen.robot_params(r.name) == expected
+        assert r.start[0] == pytest.approx(r.goal[0])  # a straight lane across the ego's way

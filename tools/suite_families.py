@@ -28,6 +28,9 @@ Families (see docs/suite.md for the geometry and the reasons behind the numbers)
   end of each arm (3 or 4 arms) drives to the end of the opposite arm.
 * ``pillar-swap``: 4-8 robots swap to the antipodes around a central pillar
   (radius 0.25-0.45 m); seed 0 is six robots, exactly symmetric.
+* ``traffic``: one robot (``tb0``, the controller under test) crosses 3-4 lanes of
+  non-reacting robots (``car0``..., :class:`agents.traffic.NonReacting`, 0.1 m/s,
+  blind; ``--variants`` leaves them alone) that cross its way at different times.
 
 Units: metres, seconds, radians. Parameter sets: the paper's ``moving`` set for
 every scene with several robots, the ``static`` set for one robot among static
@@ -672,6 +675,51 @@ def _pillar_swap(rng: np.random.Generator, seed: int) -> Scenario:
     )
 
 
+#: The controller of the traffic family's non-reacting robots, and their speed (m/s).
+TRAFFIC_CONTROLLER, TRAFFIC_SPEED = "agents.traffic:NonReacting", 0.1
+
+
+def _traffic(rng: np.random.Generator, seed: int) -> Scenario:
+    """One ce-cbf robot crosses 3-4 lanes of non-reacting traffic (robots that drive
+    straight across at 0.1 m/s and never slow down or turn for anything)."""
+    lanes = int(rng.integers(3, 5))
+    xs = np.linspace(-1.2, 1.2, lanes) + rng.uniform(-0.1, 0.1, lanes)
+    y0 = rng.uniform(-0.3, 0.3)
+    ego = RobotSpec(
+        name="tb0",
+        start=(-2.2, y0, rng.uniform(-0.2, 0.2)),
+        goal=(2.2, y0 + rng.uniform(-0.3, 0.3)),
+        filter=filter_table("moving"),
+    )
+    robots = [ego]
+    for k, x in enumerate(xs.tolist()):
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        # it starts where it meets the ego at the lane when both drive at full speed
+        # (the ego at 0.2 m/s from x = -2.2 m), give or take 0.25 m: a near miss or a
+        # collision course, for the ego to avoid
+        meet = (x + 2.2) / 0.2
+        away = max(0.5, TRAFFIC_SPEED * meet + rng.uniform(-0.25, 0.25))
+        robots.append(
+            RobotSpec(
+                name=f"car{k}",
+                start=(x, y0 + side * away, -side * math.pi / 2),
+                goal=(x, y0 - side * 2.6),
+                filter={"variant": TRAFFIC_CONTROLLER, "speed": TRAFFIC_SPEED},
+            )
+        )
+    trip = max(math.dist(r.start[:2], r.goal) / (TRAFFIC_SPEED if k else 0.2)
+               for k, r in enumerate(robots))  # fmt: skip
+    return build_scenario(
+        name=f"traffic_s{seed}",
+        description=f"one ce-cbf robot crosses {lanes} lanes of non-reacting robots "
+        f"({TRAFFIC_SPEED} m/s, blind to everything)",
+        duration=5.0 * math.ceil(max(40.0, 1.5 * trip) / 5.0),
+        filter={},
+        obstacles=(),
+        robots=robots,
+    )
+
+
 # ---------------------------------------------------------------------------
 # The registry
 # ---------------------------------------------------------------------------
@@ -740,6 +788,11 @@ def _registry() -> dict[str, Family]:
         ),
         Family("intersection", "3-4 robots through a crossing of two corridors", _intersection),
         Family("pillar-swap", "4-8 robots swap around a central pillar", _pillar_swap),
+        Family(
+            "traffic",
+            "one robot crosses lanes of non-reacting robots (agents/traffic.py)",
+            _traffic,
+        ),
     ]
     return {f.name: f for f in families}
 
