@@ -76,3 +76,12 @@ def test_the_suite_adds_the_orca_columns_and_labels_it_an_oracle(tmp_path, capsy
     doc = json.loads(js.read_text())
     assert doc["baseline"][0]["baseline"] == "orca" and doc["baseline"][0]["success"]
     assert "ce-cbf / ORCA" in capsys.readouterr().out
+
+
+def test_non_reacting_robots_stay_blind_under_orca():
+    sc = generate("traffic", 0)
+    r = run_orca(sc)
+    for spec, robot in zip(sc.robots[1:], r["robots"][1:], strict=True):
+        trip = math.dist(spec.start[:2], spec.goal)
+        # straight at 0.1 m/s, slowing only on the last centimetres
+        assert robot["t_reach"] == pytest.approx((trip - 0.05) / 0.1, abs=0.6)

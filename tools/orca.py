@@ -22,6 +22,11 @@ symmetric scene may jam. Obstacles: polygons as they are, wall segments as
 two-vertex obstacles, discs as circumscribed 24-gons. Motion is pyrvo's own
 integration (``p += v dt``), at the scenario's ``dt``.
 
+Robots whose controller is part of the scene (``part_of_scene``, e.g. the traffic
+family's :class:`agents.traffic.NonReacting`) stay blind under ORCA too: they have no
+neighbours (``maxNeighbors`` 0) and drive at their own ``speed``; the others treat them
+as ORCA does every agent (as if they took half of each avoidance).
+
 Outcome, in the suite's terms: a robot *reached* its goal when its centre came within
 :data:`world.sim.GOAL_TOLERANCE` (0.05 m) of it; *contacts* count the starts of
 overlaps (robot-robot per pair, robot-obstacle), from exact geometry every tick;
@@ -122,8 +127,15 @@ def run_orca(
     for verts in _obstacles(scenario):
         sim.add_obstacle([(x, y) for x, y in verts])
     sim.process_obstacles()
-    for r in scenario.robots:
+    speeds = []
+    for i, r in enumerate(scenario.robots):
         sim.add_agent((float(r.start[0]), float(r.start[1])))
+        speeds.append(max_speed)
+        blind = _non_reacting_speed(scenario, r.name)
+        if blind is not None:
+            sim.set_agent_max_neighbors(i, 0)
+            sim.set_agent_max_speed(i, blind)
+            speeds[i] = blind
     goals = np.array([r.goal for r in scenario.robots], dtype=float).reshape(n, 2)
     segs, discs = scenario.segments(), scenario.circles()
     t_reach: list[float | None] = [None] * n
@@ -134,7 +146,7 @@ def run_orca(
         for i in range(n):
             gap = goals[i] - pos[i]
             dist = math.hypot(*gap)
-            speed = min(max_speed, dist / dt)
+            speed = min(speeds[i], dist / dt)
             pref = gap / dist * speed if dist > 0 else gap
             sim.set_agent_pref_velocity(i, (float(pref[0]), float(pref[1])))
         sim.do_step()
@@ -175,6 +187,20 @@ def run_orca(
             "radius": ROBOT_RADIUS,
         },
     }
+
+
+def _non_reacting_speed(scenario: Scenario, robot: str) -> float | None:
+    """The speed (m/s) of a robot whose controller is part of the scene, else None."""
+    from agents import registry
+
+    name, params = registry.split_filter_table(scenario.robot_params(robot))
+    try:
+        spec = registry.resolve(name)
+    except registry.ControllerError:
+        return None
+    if not getattr(spec.factory, "part_of_scene", False):
+        return None
+    return float(params.get("speed", spec.parameters.get("speed", MAX_SPEED)))
 
 
 def _clearances(
