@@ -258,3 +258,11 @@ def test_pooled_smoothness_weighs_every_tick_the_same():
 def test_a_period_of_zero_is_refused():
     with pytest.raises(ValueError, match="period"):
         RobotBook().add_command(t=0.0, v=0.0, omega=0.0, period=0.0, reached_at=None)
+
+
+def test_a_non_finite_command_counts_as_the_zero_the_world_applies():
+    book = RobotBook()
+    _commands(book, [(0.1, 0.0), (math.nan, 1.0), (0.1, math.inf)])
+    s = outcome.smoothness([book.smooth])
+    # rest -> 0.1 -> 0 (the NaN row) -> 0 (the inf row): the whole row is zeroed
+    assert s["dv_per_step"] == pytest.approx(0.2 / 3) and s["domega_per_step"] == 0.0

@@ -191,6 +191,8 @@ class RobotBook:
             return
         if not period > 0.0:
             raise ValueError(f"period must be > 0 s, got {period!r}")
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            v = omega = 0.0  # what the world applies instead
         s = self.smooth
         dv, dw = v - s.prev[0], omega - s.prev[1]
         acc = (dv / period, dw / period)
