@@ -113,7 +113,11 @@ class Policy:
             way_ahead_clear=way_ahead_clear,
             config=cfg,
         )
-        events = _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
+        events = (
+            _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
+            if before.hold or state.hold
+            else []
+        )
         draws = self.standstill.draws
         self.standstill = standstill_step(
             self.standstill,
@@ -143,7 +147,7 @@ class Policy:
             self.mode = ESCAPE if state.escapes else HOLD
         else:
             self.mode = FREE
-        return PolicyOutput(k_cir, state.sign, self.mode, "+".join(events))
+        return PolicyOutput(k_cir, state.sign, self.mode, "+".join(events) if events else "")
 
 
 def _hold_events(
