@@ -93,6 +93,8 @@ class FilterController:
             points=rec.points if rec.points.size else _NO_POINTS,
             status=rec.status,
             reason=rec.reason,
+            mode=rec.mode,
+            event=rec.event,
         )
 
 

@@ -135,6 +135,9 @@ class Command:
         status: one word for the step, e.g. ``"solved"``; ``"controller_error"``,
             ``"controller_timeout"`` and ``"controller_nonfinite"`` are the agent's own.
         reason: why the step fell back, empty when normal.
+        mode: the controller's mode after the step, e.g. ``ce-cbf``'s ``"hold"``
+            (:mod:`agents.policy`); empty when it has none. Not yet on the wire.
+        event: what changed the mode in this step (e.g. ``"stall+hold"``), else empty.
     """
 
     v: float
@@ -149,6 +152,8 @@ class Command:
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     status: str = "ok"
     reason: str = ""
+    mode: str = ""
+    event: str = ""
 
     def is_finite(self) -> bool:
         """Whether ``v`` and ``omega`` are finite real numbers."""

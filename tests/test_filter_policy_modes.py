@@ -150,3 +150,20 @@ def test_the_policy_timers_count_the_observations_dt():
     # still_time is 3 s: 100 steps are 4 s at 25 Hz, 2 s at 50 Hz
     assert _standing_still(0.04, 100) >= 1
     assert _standing_still(0.02, 100) == 0
+
+
+def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
+    """corridor-headon seed 0 (exactly symmetric): the robots hold, and the standstill
+    coin breaks the tie; every mode and event the Commands carry is the policy's."""
+    from tools.local import run_local
+    from tools.suite_families import generate
+
+    seen: dict[str, set[str]] = {"modes": set(), "events": set()}
+
+    def keep(_tick, _robot, _obs, cmd):
+        seen["modes"].add(cmd.mode)
+        seen["events"].update(e for e in cmd.event.split("+") if e)
+
+    assert run_local(generate("corridor-headon", 0), on_step=keep)["success"]
+    assert seen["modes"] <= set(MODES) and {FREE, HOLD} <= seen["modes"]
+    assert "hold" in seen["events"] and seen["events"] & {"yield", "push"}
