@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from schemas.scenario import Circle, Polygon, RobotSpec, load_scenario, parse_scenario
+from schemas.scenario import Circle, Polygon, RobotSpec, Segment, load_scenario, parse_scenario
 from tools.suite.families import (
     FAMILIES,
     PERTURB_HEADING,
@@ -152,7 +152,8 @@ def test_parameter_sets_follow_the_scene():
         scenario = generate(name, 1)
         alone_among_obstacles = len(scenario.robots) == 1 and scenario.obstacles
         expected = static if alone_among_obstacles else moving
-        got = {k: scenario.filter[k] for k in expected}
+        # the robot under test is the first (the traffic family's others do not react)
+        got = {k: scenario.robot_params(scenario.robots[0].name)[k] for k in expected}
         assert _same(got, expected), name
 
 
@@ -230,7 +231,67 @@ def test_family_list_expands_groups_and_seed_counts():
     assert [n for n, _ in parse_families("all", default_seeds=1)] == list(FAMILIES)
 
 
-@pytest.mark.parametrize("text", ["doorway:0", "doorway:x", "", "nope"])
+def test_a_seed_range_runs_those_seeds_only():
+    from tools.suite.suite import plan_runs
+
+    got = parse_families("swap-8:1-4", default_seeds=3)
+    assert got == [("swap-8", range(1, 5))]
+    assert [s.seed for s in plan_runs(["ce-cbf"], got)] == [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    "text", ["doorway:0", "doorway:x", "", "nope", "doorway:3-2", "doorway:a-b"]
+)
 def test_family_list_errors_name_the_problem(text):
     with pytest.raises(FamilyError):
         parse_families(text, default_seeds=3)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_room_crowd_has_8_to_12_robots_walls_and_pillars(seed):
+    sc = generate("room-crowd", seed)
+    assert 8 <= len(sc.robots) <= 12
+    assert sum(isinstance(o, Segment) for o in sc.obstacles) == 4
+    assert 2 <= sum(isinstance(o, Circle) for o in sc.obstacles) <= 4
+    assert all(math.dist(r.start[:2], r.goal) >= 1.5 for r in sc.robots)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_door_queue_sends_every_robot_through_the_one_door(seed):
+    sc = generate("door-queue", seed)
+    sides = [(r.start[0] < 0, r.goal[0] < 0) for r in sc.robots]
+    assert all(a != b for a, b in sides)  # every robot changes rooms
+    left = sum(a for a, _ in sides)
+    assert left == len(sc.robots) - left and 2 <= left <= 3
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_intersection_robots_drive_to_the_opposite_arm(seed):
+    sc = generate("intersection", seed)
+    assert 3 <= len(sc.robots) <= 4
+    for r in sc.robots:
+        assert math.hypot(*r.start[:2]) > 1.4 and math.hypot(*r.goal) > 1.4
+        # the goal is across the crossing: start and goal on opposite sides of the centre
+        assert r.start[0] * r.goal[0] + r.start[1] * r.goal[1] < 0
+
+
+def test_pillar_swap_seed_0_is_symmetric_around_its_pillar():
+    sc = generate("pillar-swap", 0)
+    (pillar,) = sc.obstacles
+    assert isinstance(pillar, Circle) and pillar.center == (0.0, 0.0)
+    for r in sc.robots:
+        assert r.goal == pytest.approx((-r.start[0], -r.start[1]))
+        assert math.hypot(*r.start[:2]) - pillar.radius >= 0.9 - 1e-9
+
+
+def test_traffic_robots_do_not_react_and_stay_under_any_variant():
+    from tools.launch.controllers import with_controllers
+
+    sc = generate("traffic", 1)
+    assert 3 <= len(sc.robots) - 1 <= 4
+    chosen, _ = with_controllers(sc, variant="cbf-qp", sets={"offset": 0.3})
+    assert chosen.robot_params("tb0")["variant"] == "cbf-qp"
+    for r in sc.robots[1:]:
+        expected = {"variant": "agents.traffic:NonReacting", "speed": 0.1}
+        assert chosen.robot_params(r.name) == expected
+        assert r.start[0] == pytest.approx(r.goal[0])  # a straight lane across the ego's way

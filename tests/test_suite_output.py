@@ -14,6 +14,7 @@ from tools.suite.suite import (
     plan_runs,
     write_outputs,
 )
+from world.outcome import Smoothness, smoothness
 
 
 def _result(variant: str, family: str, seed: int, success: bool) -> dict:
@@ -33,6 +34,11 @@ def _result(variant: str, family: str, seed: int, success: bool) -> dict:
             "livelocks": 0,
             "controller_faults": 0,
             "sim_s": 9.0,
+            # 100 ticks (2 s): |dv| 1 m/s, |d omega| 20 rad/s in all, jerks of 50 m/s^3,
+            # 3 hold switches
+            "smoothness": smoothness(
+                [Smoothness(100, 2.0, 1.0, 20.0, 100 * 50.0**2, 0.0, record_s=2.0, hold_switches=3)]
+            ),
         },
         "robots": [],
         "summary": {"scenario": f"{family}_s{seed}", "success": success, "robots": []},
@@ -65,6 +71,10 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "slowdown",
         "deadlocks",
         "livelocks",
+        "hold sw/min",
+        "mean abs dv (m/s²)",
+        "mean abs dω (rad/s²)",
+        "RMS jerk (m/s³)",
         "wall (s)",
     ]
     assert _cells(lines[2]) == [
@@ -78,6 +88,10 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "0.70",
         "0",
         "0",
+        "90.0",
+        "0.50",
+        "10.0",
+        "50",
         "4",
     ]  # noqa: E501
     assert _cells(lines[4])[:5] == ["cbf-qp", "swap-2", "1", "0 %", "1"]
@@ -154,7 +168,7 @@ def test_eta_weighs_the_runs_left_by_their_cost():
 
 
 def _fake_execute(failing: set[str]):
-    def execute(spec, *, in_process=False, sets=None, wire="bridge"):
+    def execute(spec, *, in_process=False, sets=None, wire="bridge", actuator=None):
         ok = spec.variant not in failing
         result = _result(spec.variant, spec.family, spec.seed, ok)
         return {**result, "exit_code": 0 if ok else 1, "robots_n": 2, "scenario": "x"}
@@ -210,3 +224,16 @@ def test_quick_is_the_ci_slice(capsys):
         "ce-cbf trap-random s0",
         "ce-cbf nonconvex-paper s0",
     ]
+
+
+def test_actuator_runs_every_scene_with_that_model(capsys):
+    from tools.suite import suite
+
+    ideal = suite.execute(suite.RunSpec("ce-cbf", "swap-2", 0), in_process=True)
+    burger = suite.execute(
+        suite.RunSpec("ce-cbf", "swap-2", 0), in_process=True, actuator="turtlebot3-burger"
+    )
+    assert ideal["metrics"]["success"] and burger["metrics"]["success"]
+    assert burger["metrics"]["t_goal"] != ideal["metrics"]["t_goal"]
+    assert _main(["--actuator", "segway", "--families", "swap-2:1"]) == 2
+    assert "unknown model 'segway'" in capsys.readouterr().err

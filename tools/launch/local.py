@@ -187,6 +187,14 @@ def run_local(
             _book(books[names[i]], obs.stamp, cmd, scenario.dt, reached[i])
             if on_step is not None:
                 on_step(sim.tick, names[i], obs, cmd)
+        for i, n in enumerate(names):
+            books[n].add_command(
+                t=sim.time,
+                v=float(commands[i, 0]),
+                omega=float(commands[i, 1]),
+                period=scenario.dt,
+                reached_at=None if math.isnan(reached[i]) else float(reached[i]),
+            )
         info = sim.step(commands)
         events += _step_events(sim, info, names, stall, books)
         if stop_at_goal and sim.all_reached():

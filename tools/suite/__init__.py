@@ -6,4 +6,6 @@ Modules, one job each:
   ``seed -> scenario`` with placement checks.
 * :mod:`tools.suite.suite`: ``zencbf suite``: families x controllers through the stack or
   in process; the table, the JSON, the progress bar.
+* :mod:`tools.suite.orca`: the ORCA baseline (``--baseline orca``, pyrvo): an oracle with
+  the exact states of its neighbours.
 """
