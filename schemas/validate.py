@@ -178,13 +178,22 @@ def filter_record(
     *,
     speed_max: float,
 ) -> str | None:
-    """The bookkeeping fields of a ``FilterRecord``: the robot's frame, finite numbers,
-    |u| and |u_nom| at most ``speed_max`` m/s."""
-    bad = frame(frame_id, robot) or finite(
-        "k_sts,u_nom.x,u_nom.y,u.x,u.y", k_sts, u_nom[0], u_nom[1], u[0], u[1]
-    )
+    """The bookkeeping fields of a ``FilterRecord``: the robot's frame, no infinite number,
+    |u| and |u_nom| at most ``speed_max`` m/s. NaN is allowed: a controller records NaN
+    for what it does not report (:class:`agents.controller.Command`)."""
+    bad = frame(frame_id, robot)
     if bad is not None:
         return bad
+    values = (
+        ("k_sts", k_sts),
+        ("u_nom.x", u_nom[0]),
+        ("u_nom.y", u_nom[1]),
+        ("u.x", u[0]),
+        ("u.y", u[1]),
+    )
+    for name, x in values:
+        if math.isinf(x):
+            return f"{name} = {x} is infinite (NaN says 'not reported'; inf is no value)"
     for name, (a, b) in (("u_nom", u_nom), ("u", u)):
         if math.hypot(a, b) > speed_max:
             return f"|{name}| = {math.hypot(a, b):g} m/s is beyond {speed_max:g} m/s"

@@ -200,7 +200,7 @@ def test_the_world_refuses_absurd_filter_records_and_counts_them_in_the_summary(
     good = filter_record_msg("tb1", Time(1, 0), 0, "ce-cbf", cmd, 50.0)
     assert feed(world, "filter", "filter", encode(good)) is None
     speed = world.book["tb1"].sum_u
-    cmd.u = np.array([NAN, 0.0])
+    cmd.u = np.array([INF, 0.0])
     bad = [filter_record_msg(r, Time(1, 0), 1, "ce-cbf", cmd, 50.0) for r in ("tb1", "tb0")]
     feed(world, "filter", "filter", encode(bad[0]))
     feed(world, "filter", "filter", encode(bad[1]))

@@ -84,7 +84,7 @@ class Flood:
         """Well-formed payloads, each with one absurd value, per topic."""
         ok = [0.45] * 360
         rec_nan = copy.copy(self.rec)
-        rec_nan.u = np.array([NAN, 0.0])
+        rec_nan.u = np.array([INF, 0.0])
         scans = [
             _scan(t, robot, [0.3] * 10),
             _scan(t, robot, ok[:-1] + [-1.0]),

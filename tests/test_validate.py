@@ -115,9 +115,14 @@ def test_command_limits():
 def test_filter_record():
     ok = validate.filter_record("tb0", "tb0", 0.1, (0.2, 0.0), (0.1, 0.1), speed_max=10.0)
     assert ok is None
-    assert "u.y = nan" in validate.filter_record(
-        "tb0", "tb0", 0.1, (0.2, 0.0), (0.1, NAN), speed_max=10.0
+    assert "u.y = inf" in validate.filter_record(
+        "tb0", "tb0", 0.1, (0.2, 0.0), (0.1, INF), speed_max=10.0
     )
+
+
+def test_a_filter_record_may_leave_out_what_its_controller_does_not_report():
+    # NaN is "not reported" (a plug-in without u, cbf-qp without a circulation row)
+    assert validate.filter_record("tb0", "tb0", NAN, (NAN, NAN), (NAN, NAN), speed_max=10.0) is None
     assert "|u_nom|" in validate.filter_record(
         "tb0", "tb0", 0.1, (1e308, 0.0), (0.1, 0.0), speed_max=10.0
     )

@@ -279,6 +279,8 @@ def run_swap4(
                     str(scenario_file),
                     "--connect",
                     agent_connect,
+                    "--wire",
+                    "bridge",  # the clock watcher below reads the bridge keys
                 )
             )
         procs.append(
@@ -297,6 +299,7 @@ def run_swap4(
         )
         world_args = ["world", str(scenario_file), "--summary", str(summary_file)]
         world_args += ["--wait-agents", "120", "--duration", str(duration), "--connect", local]
+        world_args += ["--wire", "bridge"]
         if realtime:
             world_args.append("--realtime")
         world = _spawn(the, the.a, workdir / "world.log", *cli, *world_args)
