@@ -13,8 +13,8 @@ from schemas.scenario import (
     load_scenario,
     parse_scenario,
     scenario_to_toml,
-    swap_scenario_toml,
 )
+from tools.launch.scenario_gen import swap_scenario_toml
 
 U_M = 0.2 * math.sqrt(2)
 

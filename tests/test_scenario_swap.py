@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from schemas.scenario import ScenarioError, parse_scenario, swap_scenario_toml
+from schemas.scenario import ScenarioError, parse_scenario
+from tools.launch.scenario_gen import swap_scenario_toml
 
 
 def swap(*args, **kwargs):

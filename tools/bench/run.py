@@ -16,8 +16,9 @@ import json
 import statistics
 import sys
 
-from schemas.scenario import ScenarioError, load_scenario, parse_scenario, swap_scenario_toml
+from schemas.scenario import ScenarioError, load_scenario, parse_scenario
 from tools.launch.run import RunConfig, run_scenario
+from tools.launch.scenario_gen import swap_scenario_toml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -27,9 +27,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from schemas.scenario import ScenarioError, parse_scenario, swap_scenario_toml
+from schemas.scenario import ScenarioError, parse_scenario
 from tools.bench.run import swap_radius
 from tools.launch.run import RunConfig, run_scenario
+from tools.launch.scenario_gen import swap_scenario_toml
 
 DEFAULT_ROBOTS = "4,8,16,32,64,128"
 _TICK = os.sysconf("SC_CLK_TCK")

@@ -83,9 +83,10 @@ def check_accounting(path: Path) -> tuple[list[str], int, int]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from schemas.scenario import parse_scenario, swap_scenario_toml
+    from schemas.scenario import parse_scenario
     from tools.bench.run import swap_radius
     from tools.launch.run import RunConfig, format_table, run_scenario
+    from tools.launch.scenario_gen import swap_scenario_toml
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -48,7 +48,6 @@ from typing import Any
 
 import numpy as np
 
-from agents.params import FilterParams
 from schemas.scenario import (
     Circle,
     Expect,
@@ -63,6 +62,7 @@ from schemas.scenario import (
     parse_scenario,
     scenario_to_toml,
 )
+from tools.launch.scenario_gen import filter_table, swap_places
 
 #: Circle-swap sizes of the suite.
 SWAP_SIZES: tuple[int, ...] = (2, 4, 6, 8, 12, 16, 24, 32)
@@ -85,17 +85,10 @@ MIN_SEPARATION = 0.45
 MAX_ATTEMPTS = 200
 
 #: The filter keys a generated scenario writes (the rest keep their defaults).
-_FILTER_KEYS = ("variant", "speed_limit", "k_abs", "gp_length_scale", "offset", "h_c0")
 
 
 class FamilyError(ValueError):
     """An unknown family name, or a generator that found no valid scenario."""
-
-
-def filter_table(preset: str, variant: str = "ce-cbf") -> dict[str, Any]:
-    """The ``[filter]`` table of parameter set ``preset`` ("moving" or "static")."""
-    params = FilterParams.preset(preset, variant=variant).to_dict()
-    return {k: params[k] for k in _FILTER_KEYS}
 
 
 def swap_radius(n: int) -> float:
@@ -272,23 +265,26 @@ def box_outline(
 # ---------------------------------------------------------------------------
 
 
+def _swap_robots(rng: np.random.Generator, seed: int, n: int, radius: float) -> list[RobotSpec]:
+    """The circle swap's robots (:func:`tools.launch.scenario_gen.swap_places`); seeds >= 1
+    move each start by up to :data:`PERTURB_XY` m and turn it by up to
+    :data:`PERTURB_HEADING` rad, drawn from ``rng``."""
+    robots = []
+    for k, (x, y, heading, goal) in enumerate(swap_places(n, radius)):
+        dx = dy = dth = 0.0
+        if seed:
+            rho = PERTURB_XY * math.sqrt(rng.uniform())
+            phi = rng.uniform(0.0, 2 * math.pi)
+            dx, dy = rho * math.cos(phi), rho * math.sin(phi)
+            dth = rng.uniform(-PERTURB_HEADING, PERTURB_HEADING)
+        robots.append(RobotSpec(name=f"tb{k}", start=(x + dx, y + dy, heading + dth), goal=goal))
+    return robots
+
+
 def _swap(n: int) -> Callable[[np.random.Generator, int], Scenario]:
     def make(rng: np.random.Generator, seed: int) -> Scenario:
         radius = swap_radius(n)
-        robots = []
-        for k in range(n):
-            angle = math.pi / 2 + 2 * math.pi * k / n
-            x, y = _clean(radius * math.cos(angle)), _clean(radius * math.sin(angle))
-            heading = math.atan2(0.0 - y, 0.0 - x)
-            dx = dy = dth = 0.0
-            if seed:
-                rho = PERTURB_XY * math.sqrt(rng.uniform())
-                phi = rng.uniform(0.0, 2 * math.pi)
-                dx, dy = rho * math.cos(phi), rho * math.sin(phi)
-                dth = rng.uniform(-PERTURB_HEADING, PERTURB_HEADING)
-            robots.append(
-                RobotSpec(name=f"tb{k}", start=(x + dx, y + dy, heading + dth), goal=(-x, -y))
-            )
+        robots = _swap_robots(rng, seed, n, radius)
         what = "exactly symmetric" if not seed else f"perturbed (seed {seed})"
         return build_scenario(
             name=f"swap{n}_s{seed}",
@@ -649,20 +645,7 @@ def _pillar_swap(rng: np.random.Generator, seed: int) -> Scenario:
     n = 4 + 2 * int(rng.integers(0, 3)) if seed else 6
     pillar = rng.uniform(0.25, 0.45) if seed else 0.35
     radius = max(swap_radius(n), pillar + 0.9)
-    robots = []
-    for k in range(n):
-        angle = math.pi / 2 + 2 * math.pi * k / n
-        x, y = _clean(radius * math.cos(angle)), _clean(radius * math.sin(angle))
-        dx = dy = dth = 0.0
-        if seed:
-            rho = PERTURB_XY * math.sqrt(rng.uniform())
-            phi = rng.uniform(0.0, 2 * math.pi)
-            dx, dy = rho * math.cos(phi), rho * math.sin(phi)
-            dth = rng.uniform(-PERTURB_HEADING, PERTURB_HEADING)
-        heading = math.atan2(-y, -x)
-        robots.append(
-            RobotSpec(name=f"tb{k}", start=(x + dx, y + dy, heading + dth), goal=(-x, -y))
-        )
+    robots = _swap_robots(rng, seed, n, radius)
     what = "exactly symmetric" if not seed else f"perturbed (seed {seed})"
     return build_scenario(
         name=f"pillar_swap_s{seed}",

@@ -42,7 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from schemas.scenario import ROBOT_RADIUS, Circle, Polygon, Scenario, Segment
+from schemas.robot import ROBOT_RADIUS
+from schemas.scenario import Circle, Polygon, Scenario, Segment
 from world.lidar import segment_distances
 from world.sim import GOAL_TOLERANCE
 
