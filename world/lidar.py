@@ -248,6 +248,9 @@ def cast_pairs(
 
     Returns:
         (R, rays) float32 ranges (m) in ``[0, max_range]``.
+
+    Long on purpose: one vectorised pass over every (robot, candidate) pair; split, its arrays would
+    be handed between functions.
     """
     o = np.asarray(origins, dtype=float).reshape(-1, 2)
     th = np.asarray(headings, dtype=float).reshape(-1)

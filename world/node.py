@@ -130,7 +130,11 @@ class WorldNode:
         stop: threading.Event | None = None,
         wire: Wire | None = None,
     ) -> None:
-        """``wire``: the keys and attachments to speak (default the bridge layout of ``prefix``)."""
+        """``wire``: the keys and attachments to speak (default the bridge layout of ``prefix``).
+
+        Long on purpose: every publisher, subscriber and token of the world is declared here, in the
+        order Zenoh needs them.
+        """
         self.scenario = scenario
         self.session = session
         self.prefix = prefix

@@ -151,6 +151,8 @@ def run_local(
             :func:`agents.standstill.robot_seed` of the name, as in the agent process.
         stop_at_goal: end when every robot reached its goal (as ``zencbf world`` does).
         on_step: called after every controller step (e.g. to keep the commands).
+
+    Long on purpose: the world's tick and its agents' steps, in the order the stack runs them.
     """
     t0 = time.monotonic()
     sim = Sim(scenario)

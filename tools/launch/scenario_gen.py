@@ -38,9 +38,7 @@ def filter_table(preset: str, variant: str = "ce-cbf") -> dict[str, Any]:
     return {k: params[k] for k in FILTER_KEYS}
 
 
-def swap_places(
-    n: int, radius: float
-) -> list[tuple[float, float, float, tuple[float, float]]]:
+def swap_places(n: int, radius: float) -> list[tuple[float, float, float, tuple[float, float]]]:
     """The circle swap's geometry: per robot ``(x, y, heading, goal)`` (m, m, rad, m).
 
     Robot ``k`` sits at angle ``pi/2 + 2 pi k / n`` on the circle, facing the centre;
@@ -139,8 +137,6 @@ def swap_scenario_toml(
 def _clean(x: float) -> float:
     """Round to 1e-12 m so that e.g. cos(pi/2) prints as 0.0, not 6e-17."""
     return round(x, 12) + 0.0
-
-
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

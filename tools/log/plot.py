@@ -65,7 +65,10 @@ def _robot_axes(plt: Any, n: int, title: str, ylabel: str) -> tuple[Any, list[An
 
 
 def plot_run(run: RunLog, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the four figures of ``run`` into ``out_dir`` (created); return their paths."""
+    """Write the four figures of ``run`` into ``out_dir`` (created); return their paths.
+
+    Long on purpose: the four figures' layouts, one after the other, read best in one place.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -85,6 +85,9 @@ def replay(
     after each sample. ``wire``: ``"bridge"`` or ``"ros2"`` to publish on (default: the
     one the log was recorded on). Raises :class:`tools.log.mcap_read.McapLogError` for an
     unreadable file.
+
+    Long on purpose: one publishing loop whose pacing, wire conversion and accounting share per-
+    sample state.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 (use inf for no waiting), got {speed}")

@@ -155,7 +155,11 @@ def _books(
 def summarize(run: RunLog) -> dict:
     """The summary of ``run``: the world's summary (:func:`world.outcome.run_summary`)
     recomputed from the log. ``timeouts`` and ``bad_messages`` are the world's own and
-    not in a log: they read None here."""
+    not in a log: they read None here.
+
+    Long on purpose: gathers each field of the summary from the log in the order the world's summary
+    lists them.
+    """
     if run.static_map is None:
         raise ValueError(f"{run.path} has no map message (zencbf_msgs/StaticMap); not a run log?")
     try:

@@ -116,21 +116,91 @@ def _speed_limit(metadata: dict[str, dict[str, str]], static_map: Any | None) ->
     return None
 
 
+def _row(schema_name: str, t: float, msg: Any) -> tuple[str, list[float]] | None:
+    """The series row one robot message adds: ``(series name, row)`` (see RobotSeries)."""
+    if schema_name == POSE:
+        p = msg.pose
+        return "pose", [t, p.position.x, p.position.y, yaw_of(p.orientation)]
+    if schema_name == SCAN:
+        ranges = np.asarray(msg.ranges, dtype=np.float64)
+        ranges = ranges[np.isfinite(ranges)]
+        return "scan", [t, float(ranges.min()) if ranges.size else float(msg.range_max)]
+    if schema_name == FILTER:
+        u, u_nom = float(np.hypot(*msg.u[:2])), float(np.hypot(*msg.u_nom[:2]))
+        fault = float(msg.status in FAULT_STATUSES)
+        return "filter", [t, msg.k_cir, float(msg.hold), u, u_nom, msg.k_sts, fault]
+    if schema_name == CMD:
+        return "cmd", [t, msg.twist.linear.x, msg.twist.angular.z]
+    if schema_name == GOAL:
+        return "goals", [t, msg.point.x, msg.point.y]
+    return None
+
+
+class _Reading:
+    """What :func:`load_run` gathers while it reads a log, message by message."""
+
+    def __init__(self) -> None:
+        self.rows: dict[str, dict[str, list[list[float]]]] = {}
+        self.variants: dict[str, str] = {}
+        self.static_map: Any = None
+        self.events: list[Any] = []
+        self.undecodable = 0
+
+    def take(self, owner: str, schema_name: str, data: bytes) -> None:
+        try:
+            msg = codec.decode(schema_name, data)
+        except Exception:
+            self.undecodable += 1
+            return
+        if schema_name == MAP:
+            self.static_map = msg
+        elif schema_name == EVENT:
+            self.events.append(msg)
+        else:
+            name, row = _row(schema_name, _stamp_s(msg.header), msg)
+            self.rows.setdefault(owner, {}).setdefault(name, []).append(row)
+            if schema_name == FILTER:
+                self.variants[owner] = msg.variant
+
+    def robots(self) -> dict[str, RobotSeries]:
+        """Every robot's series, sorted by time; the map's goals where none was sent."""
+        m = self.static_map
+        goals = {
+            o: (r["goals"][-1][1], r["goals"][-1][2])
+            for o, r in self.rows.items()
+            if r.get("goals")
+        }
+        if m is not None:
+            flat = np.asarray(m.robot_goals, dtype=np.float64)
+            for i, name in enumerate(m.robot_names):
+                if 2 * i + 1 < flat.size:
+                    goals.setdefault(name, (float(flat[2 * i]), float(flat[2 * i + 1])))
+        out: dict[str, RobotSeries] = {}
+        for name in sorted(set(self.rows) | set(getattr(m, "robot_names", []) or [])):
+            if name == "world":
+                continue
+            r = self.rows.get(name, {})
+            out[name] = RobotSeries(
+                name=name,
+                pose=_sorted(r.get("pose", []), 4),
+                scan=_sorted(r.get("scan", []), 2),
+                filter=_sorted(r.get("filter", []), 7),
+                goal=goals.get(name),
+                goals=_sorted(r.get("goals", []), 3),
+                variant=self.variants.get(name, ""),
+                cmd=_sorted(r.get("cmd", []), 3),
+            )
+        return out
+
+
 def load_run(path: str | os.PathLike[str]) -> RunLog:
-    """Decode the poses, scans, filter records, goals, map and events of a log.
+    """Decode the poses, scans, filter records, commands, goals, map and events of a log.
 
     Raises :class:`tools.log.mcap_read.McapLogError` if the file is unreadable, and
     ValueError if it holds no zencbf messages at all (a foreign MCAP).
     """
-
     reader = LogReader(path)
-    rows: dict[str, dict[str, list[list[float]]]] = {}
-    goals: dict[str, tuple[float, float]] = {}
-    goal_log: dict[str, list[list[float]]] = {}
-    variants: dict[str, str] = {}
-    static_map = None
-    events: list[Any] = []
-    undecodable = 0
+    got = _Reading()
     prefix: str | None = None
     topics_seen: set[str] = set()
     for topic, schema_name, _log_time, _pub, data in reader.messages():
@@ -143,83 +213,23 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
             owner, _topic = recorded_owner_topic(reader.metadata, topic)
         except ValueError:
             continue
-        try:
-            msg = codec.decode(schema_name, data)
-        except Exception:
-            undecodable += 1
-            continue
-        if schema_name == MAP:
-            static_map = msg
-            continue
-        if schema_name == EVENT:
-            events.append(msg)
-            continue
-        series = rows.setdefault(owner, {"pose": [], "scan": [], "filter": [], "cmd": []})
-        t = _stamp_s(msg.header)
-        if schema_name == POSE:
-            p = msg.pose
-            series["pose"].append([t, p.position.x, p.position.y, yaw_of(p.orientation)])
-        elif schema_name == SCAN:
-            ranges = np.asarray(msg.ranges, dtype=np.float64)
-            ranges = ranges[np.isfinite(ranges)]
-            closest = float(ranges.min()) if ranges.size else float(msg.range_max)
-            series["scan"].append([t, closest])
-        elif schema_name == FILTER:
-            series["filter"].append(
-                [
-                    t,
-                    msg.k_cir,
-                    float(msg.hold),
-                    float(np.hypot(*msg.u[:2])),
-                    float(np.hypot(*msg.u_nom[:2])),
-                    msg.k_sts,
-                    float(msg.status in FAULT_STATUSES),
-                ]
-            )
-            variants[owner] = msg.variant
-        elif schema_name == CMD:
-            series["cmd"].append([t, msg.twist.linear.x, msg.twist.angular.z])
-        elif schema_name == GOAL:
-            goals[owner] = (msg.point.x, msg.point.y)
-            goal_log.setdefault(owner, []).append([t, msg.point.x, msg.point.y])
-    if prefix is None or not (rows or static_map):
+        got.take(owner, schema_name, data)
+    if prefix is None or not (got.rows or got.static_map):
         shown = ", ".join(sorted(topics_seen)[:5]) or "none"
         raise ValueError(
             f"{os.fspath(path)} holds no zencbf messages (topics: {shown}); "
             "is it a log recorded by `zencbf record` or `zencbf run`?"
         )
-    if static_map is not None:
-        flat = np.asarray(static_map.robot_goals, dtype=np.float64)
-        for i, name in enumerate(static_map.robot_names):
-            if 2 * i + 1 < flat.size:
-                goals.setdefault(name, (float(flat[2 * i]), float(flat[2 * i + 1])))
-    robots: dict[str, RobotSeries] = {}
-    names = sorted(set(rows) | set(getattr(static_map, "robot_names", []) or []))
-    for name in names:
-        if name == "world":
-            continue
-        r = rows.get(name, {"pose": [], "scan": [], "filter": [], "cmd": []})
-        robots[name] = RobotSeries(
-            name=name,
-            pose=_sorted(r["pose"], 4),
-            scan=_sorted(r["scan"], 2),
-            filter=_sorted(r["filter"], 7),
-            goal=goals.get(name),
-            goals=_sorted(goal_log.get(name, []), 3),
-            variant=variants.get(name, ""),
-            cmd=_sorted(r["cmd"], 3),
-        )
-    radius = getattr(static_map, "robot_radius", 0.0) or None
     return RunLog(
         path=os.fspath(path),
         prefix=prefix,
-        robots=robots,
-        static_map=static_map,
-        events=events,
+        robots=got.robots(),
+        static_map=got.static_map,
+        events=got.events,
         metadata=dict(reader.metadata),
-        speed_limit=_speed_limit(reader.metadata, static_map),
-        robot_radius=radius,
-        undecodable=undecodable,
+        speed_limit=_speed_limit(reader.metadata, got.static_map),
+        robot_radius=getattr(got.static_map, "robot_radius", 0.0) or None,
+        undecodable=got.undecodable,
         problems=list(reader.problems),
     )
 

@@ -83,6 +83,10 @@ def check_accounting(path: Path) -> tuple[list[str], int, int]:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``zencbf chaos`` (see the module docstring).
+
+    Long on purpose: the soak is one script of timed steps (kills, restarts), written in the
+    order they happen."""
     from schemas.scenario import parse_scenario
     from tools.bench.run import swap_radius
     from tools.launch.run import RunConfig, format_table, run_scenario

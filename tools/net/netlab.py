@@ -211,6 +211,9 @@ def run_swap4(
     Raises:
         RuntimeError: the world did not finish within ``timeout`` wall seconds, or wrote no
             summary (the message names the logs in ``workdir``).
+
+    Long on purpose: the processes start in an order that matters (routers, agents, clock watcher,
+    world) and stop in reverse; one sequence keeps that order visible.
     """
     from schemas.scenario import load_scenario
 

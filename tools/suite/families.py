@@ -538,9 +538,7 @@ def _room_crowd(rng: np.random.Generator, seed: int) -> Scenario:
     starts = _spread(rng, n, draw, free) or []
     goals: list[tuple[float, float]] = []
     for a in starts:
-        pick = _spread(
-            rng, 1, draw, lambda g, a=a: free(g) and math.dist(a, g) >= 1.5, taken=goals
-        )
+        pick = _spread(rng, 1, draw, lambda g, a=a: free(g) and math.dist(a, g) >= 1.5, taken=goals)
         if pick is None:
             break
         goals += pick

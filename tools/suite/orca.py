@@ -91,8 +91,10 @@ def _obstacles(scenario: Scenario) -> list[list[tuple[float, float]]]:
             cx, cy = o.center
             out.append(
                 [
-                    (cx + r * math.cos(2 * math.pi * k / DISC_VERTICES),
-                     cy + r * math.sin(2 * math.pi * k / DISC_VERTICES))
+                    (
+                        cx + r * math.cos(2 * math.pi * k / DISC_VERTICES),
+                        cy + r * math.sin(2 * math.pi * k / DISC_VERTICES),
+                    )
                     for k in range(DISC_VERTICES)
                 ]
             )
@@ -118,6 +120,9 @@ def run_orca(
 
     Raises:
         BaselineError: pyrvo is missing.
+
+    Long on purpose: one simulation loop, step for step beside
+    :func:`tools.launch.local.run_local`'s.
     """
     pyrvo = _pyrvo()
     t0 = time.monotonic()

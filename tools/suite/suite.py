@@ -573,9 +573,7 @@ def execute(
             from tools.launch.run import RunConfig, run_scenario
 
             code, summary = run_scenario(
-                RunConfig(
-                    scenario=scenario, progress=False, record=None, prefix="suite", wire=wire
-                )
+                RunConfig(scenario=scenario, progress=False, record=None, prefix="suite", wire=wire)
             )
     robots = summary.get("robots", []) if summary else []
     outcomes = [robot_outcome(r) for r in robots]
@@ -736,6 +734,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``zencbf suite`` (see the module docstring).
+
+    Long on purpose: the argument checks, the plan, the runs and the outputs, in the order the
+    command does them."""
     from agents.controller import ControllerError
     from agents.registry import resolve
 

@@ -57,6 +57,8 @@ class Panel:
         paused: bool = False,
         speed: float = 1.0,
     ) -> None:
+        """Long on purpose: the panel is laid out here top to bottom, in the order it appears on
+        screen."""
         gui = server.gui
         self.gui = gui
         self.lock = threading.Lock()
