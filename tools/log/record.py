@@ -104,11 +104,12 @@ def main(args: argparse.Namespace) -> int:
         ) as rec,
     ):
         # Declared after the subscriber: a world that waits for it misses none of the run.
-        session.liveliness().declare_token(wire.recorder_token_key())
+        token = session.liveliness().declare_token(wire.recorder_token_key())  # held to the end
         print(f"recording {wire.everything_key()} into {args.output} (Ctrl-C to stop)", flush=True)
         if args.until_run_finished:
             _stop_when_finished(session, wire, stop)
         stop.wait()
+        token.undeclare()
     if not args.quiet:
         print(format_stats(rec.stats()))
     print(f"wrote {args.output}", flush=True)
