@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -161,6 +161,22 @@ class Command:
             return math.isfinite(float(self.v)) and math.isfinite(float(self.omega))
         except (TypeError, ValueError):
             return False
+
+
+def real(x: Any) -> float:
+    """A diagnostic number as a float; NaN when it is absent or not a number."""
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def pair(xy: Any) -> np.ndarray:
+    """A diagnostic vector as a ``(2,)`` float array; NaNs when absent or malformed."""
+    try:
+        return np.asarray(xy, dtype=np.float64).reshape(2)
+    except (TypeError, ValueError):
+        return np.full(2, np.nan)
 
 
 @runtime_checkable

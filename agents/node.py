@@ -44,7 +44,15 @@ import numpy as np
 import zenoh
 
 from agents import registry
-from agents.controller import Command, Controller, ControllerError, Observation, ray_angles
+from agents.controller import (
+    Command,
+    Controller,
+    ControllerError,
+    Observation,
+    pair,
+    ray_angles,
+    real,
+)
 from agents.guard import fault_command, guarded_step
 from agents.standstill import robot_seed
 from schemas import keys, validate
@@ -91,36 +99,21 @@ def filter_record_msg(
         header=Header(stamp=stamp, frame_id=robot),
         seq=seq,
         variant=variant,
-        h=_real(cmd.h),
-        grad_h=_pair(cmd.grad_h),
-        k_cir=_real(cmd.k_cir),
-        k_sts=_real(cmd.k_sts),
+        h=real(cmd.h),
+        grad_h=pair(cmd.grad_h),
+        k_cir=real(cmd.k_cir),
+        k_sts=real(cmd.k_sts),
         hold=bool(cmd.hold),
-        u_nom=_pair(cmd.u_nom),
-        u=_pair(cmd.u),
-        v=_real(cmd.v),
-        omega=_real(cmd.omega),
+        u_nom=pair(cmd.u_nom),
+        u=pair(cmd.u),
+        v=real(cmd.v),
+        omega=real(cmd.omega),
         n_points=int(points.shape[0]),
         points=points.ravel(),
         status=str(cmd.status),
         reason=str(cmd.reason),
         solve_time_us=float(solve_time_us),
     )
-
-
-def _real(x: Any) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _pair(xy: Any) -> np.ndarray:
-    try:
-        out = np.asarray(xy, dtype=np.float64).reshape(2)
-    except (TypeError, ValueError):
-        return np.full(2, np.nan)
-    return out
 
 
 def _ns(t: Time) -> int:

@@ -487,20 +487,12 @@ class WorldNode:
     def _watch_progress(self) -> None:
         """Flag a deadlock: away from its goal, the robot stood still (net displacement
         over the last :data:`world.outcome.STILL_FOR` s; :mod:`world.outcome`)."""
-        self._stall.push(self.sim.poses()[:, :2])
-        moved = self._stall.moved()
-        if moved is None:
-            return
-        reached = self.sim.reached_times()
-        for i in np.flatnonzero(outcome.still_mask(moved)):
-            name = self.names[i]
-            at = None if math.isnan(reached[i]) else float(reached[i])
-            if self.book[name].watch(self.sim.time, moved[i], at):
-                self._event(
-                    "deadlock",
-                    name,
-                    detail=f"moved {moved[i]:.3f} m in the last {outcome.STILL_FOR} s",
-                )
+        reached = [None if math.isnan(r) else float(r) for r in self.sim.reached_times()]
+        books = [self.book[n] for n in self.names]
+        poses = self.sim.poses()[:, :2]
+        for i, moved in outcome.watch_tick(self._stall, books, poses, self.sim.time, reached):
+            detail = f"moved {moved:.3f} m in the last {outcome.STILL_FOR} s"
+            self._event("deadlock", self.names[i], detail=detail)
 
     def run(self) -> dict:
         """Run the scenario to its end (duration, all goals reached, or ``stop``)."""

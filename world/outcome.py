@@ -299,6 +299,28 @@ def pooled_smoothness(robots: Sequence[Mapping[str, Any]]) -> dict[str, float | 
     )
 
 
+def watch_tick(
+    stall: StallWatch,
+    books: Sequence[RobotBook],
+    xy: np.ndarray,
+    t: float,
+    reached_at: Sequence[float | None],
+) -> list[tuple[int, float]]:
+    """One tick of the stall check, as the world makes it: push the ``(n, 2)`` centres
+    ``xy`` (m) at time ``t`` (s) and book every robot that stands still there
+    (:meth:`RobotBook.watch`); ``reached_at[i]`` is when robot ``i`` reached its goal by
+    ``t`` (s) or None. Returns ``(robot index, net motion m)`` of each newly stalled one."""
+    stall.push(xy)
+    moved = stall.moved()
+    if moved is None:
+        return []
+    return [
+        (int(i), float(moved[i]))
+        for i in np.flatnonzero(still_mask(moved))
+        if books[i].watch(t, moved[i], reached_at[i])
+    ]
+
+
 def robot_summary(
     name: str,
     book: RobotBook,

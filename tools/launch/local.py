@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from agents import registry
-from agents.controller import Command, Controller, Observation, ray_angles
+from agents.controller import Command, Controller, Observation, pair, ray_angles, real
 from agents.guard import guarded_step
 from agents.standstill import robot_seed
 from schemas.helpers import yaw_from_quaternion
@@ -223,7 +223,7 @@ def _book(book: outcome.RobotBook, stamp: float, cmd: Command, dt: float, reache
         stamp=stamp,
         variant=book.variant,
         hold=bool(cmd.hold),
-        k_sts=_real(cmd.k_sts),
+        k_sts=real(cmd.k_sts),
         speed=_norm(cmd.u),
         nominal_speed=_norm(cmd.u_nom),
         status=str(cmd.status),
@@ -244,29 +244,16 @@ def _step_events(
         {"t": ev.time, "kind": ev.kind, "robot": names[ev.robot], "other": ev.other}
         for ev in info.events
     ]
-    stall.push(sim.poses()[:, :2])
-    moved = stall.moved()
-    if moved is None:
-        return events
-    reached = sim.reached_times()
-    for i in np.flatnonzero(outcome.still_mask(moved)):
-        at = None if math.isnan(reached[i]) else float(reached[i])
-        if books[names[i]].watch(sim.time, moved[i], at):
-            events.append({"t": sim.time, "kind": "deadlock", "robot": names[i], "other": ""})
+    reached = [None if math.isnan(r) else float(r) for r in sim.reached_times()]
+    stalled = outcome.watch_tick(
+        stall, [books[n] for n in names], sim.poses()[:, :2], sim.time, reached
+    )
+    events += [
+        {"t": sim.time, "kind": "deadlock", "robot": names[i], "other": ""} for i, _ in stalled
+    ]
     return events
-
-
-def _real(x: Any) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def _norm(xy: Any) -> float:
     """|xy| (m/s) of a diagnostic input; NaN when absent."""
-    try:
-        a, b = (float(c) for c in xy)
-    except (TypeError, ValueError):
-        return math.nan
-    return math.hypot(a, b)
+    return math.hypot(*pair(xy))

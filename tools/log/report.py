@@ -138,17 +138,11 @@ def _books(
                 v = w = 0.0
             books[n].add_command(t=t, v=v, omega=w, period=dt, reached_at=t_reach[n])
     watch = outcome.StallWatch(len(run.robots), dt)
-    names = list(run.robots)
+    ordered = [books[n] for n in run.robots]
     for k, t in enumerate(stamps):
-        watch.push(pos[k])
-        moved = watch.moved()
-        if moved is None:
-            continue
-        for j in np.flatnonzero(outcome.still_mask(moved)):
-            reached = t_reach[names[j]]
-            books[names[j]].watch(
-                t, moved[j], reached if reached is not None and reached <= t else None
-            )
+        at = [t_reach[n] for n in run.robots]
+        reached = [r if r is not None and r <= t else None for r in at]
+        outcome.watch_tick(watch, ordered, pos[k], t, reached)
     return books, watch.moved()
 
 
