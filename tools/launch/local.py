@@ -31,6 +31,7 @@ import numpy as np
 from agents import registry
 from agents.controller import Command, Controller, Observation, pair, ray_angles, real
 from agents.guard import guarded_step
+from agents.node import POSE_HISTORY
 from agents.standstill import robot_seed
 from schemas.helpers import yaw_from_quaternion
 from schemas.messages import Time
@@ -90,7 +91,7 @@ class _Agent:
             return None
         if self.scan_pose is None:
             self.scan_pose = self.history.get(self.scan_ns, pose)
-        if len(self.history) > 256:
+        if len(self.history) > POSE_HISTORY:
             del self.history[next(iter(self.history))]
         dt = 0.0 if self.prev_ns is None else (t_ns - self.prev_ns) * 1e-9
         self.prev_ns = t_ns
