@@ -13,7 +13,6 @@ printed, never asserted. Skips, saying why, where namespaces cannot be made.
 from __future__ import annotations
 
 import json
-import re
 
 import pytest
 
@@ -55,36 +54,23 @@ def test_swap4_reaches_after_a_partition_shorter_than_the_zenoh_lease(lab, tmp_p
     _check(s)
 
 
-#: what agents log when Zenoh delivers another key's samples on their subscriptions
-CROSS_KEY = re.compile(r"dropped a (scan|pose|goal): header\.frame_id|dropped a malformed")
-
-
 def test_a_partition_longer_than_the_zenoh_lease_is_survived_safely(lab, tmp_path):
-    """Sessions expire (every agent is lost and rejoins) and no robot touches another.
+    """Sessions expire (every agent is lost and rejoins), every robot reaches, none touches.
 
-    Known to fail to reach (measured 3 runs of 3 at 12 s: 2 of 4 robots reach): after the
-    sessions come back, Zenoh delivers samples of one key on another key's subscription
-    (the agents' frame checks drop them: a pose in frame "tb2" on a scan key) and stops
-    delivering poses to some agents. Then this test xfails naming it; without that symptom
-    an unreached robot fails it.
+    Zenoh 1.10.2 fails this: the router panics in its routing tables
+    (``remote_subscribers_of``) while it closes an expired session whose client is already
+    back, then delivers samples on the wrong subscriptions and stops delivering some poses
+    (2 of 4 robots reached in each of 3 runs). pyproject.toml keeps Zenoh below 1.10.
     """
     cut = netlab.ZENOH_LEASE_S + 2.0
     cond = netlab.Condition(partition_at_s=2.0, partition_s=cut)
     s = netlab.run_swap4(lab, cond, tmp_path, duration=40.0)  # reached by 25 s when it works
+    router_log = (tmp_path / "router.log").read_text()
+    assert "panicked" not in router_log, router_log[-3000:]
     assert s["partition_wall_s"] >= cut
-    assert s["contacts"] == 0
     lost = [e["robot"] for e in s["events"] if e["kind"] == "agent_lost"]
     assert sorted(set(lost)) == ["tb0", "tb1", "tb2", "tb3"], s["events"]  # past the lease
     assert all(r["restarts"] >= 1 for r in s["robots"])
-    reached = [r["reached"] for r in s["robots"]]
-    if not all(reached):
-        logs = {p.name: p.read_text() for p in tmp_path.glob("agent-*.log")}
-        crossed = sorted(n for n, text in logs.items() if CROSS_KEY.search(text))
-        assert crossed, f"reached {reached} without the known symptom: {logs}"
-        pytest.xfail(
-            f"reached {reached}: after the sessions expired Zenoh delivered other keys' "
-            f"samples to {crossed} and stopped delivering poses to some agents"
-        )
     _check(s)
 
 
