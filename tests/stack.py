@@ -193,5 +193,7 @@ def assert_report_matches(
             assert a["smoothness"][key] == pytest.approx(value, rel=1e-9, abs=1e-9), (
                 a["name"],
                 key,
+                a["smoothness"][key],
+                value,
             )
     return ours, theirs

@@ -522,8 +522,9 @@ class WorldNode:
         self._drain(0.2)
         if self.opt.clock == "lockstep" and self.sim.tick:
             # A record travels apart from its command: on a loaded machine the last
-            # tick's may come after the 0.2 s above. Wait for it (at most 3 s).
-            self._drain(3.0, until=lambda: self._have_records(last_t))
+            # tick's may come seconds after the 0.2 s above. Wait for it (at most 10 s;
+            # only live agents are waited for, so a dead one costs nothing here).
+            self._drain(10.0, until=lambda: self._have_records(last_t))
         self.wall_s = time.monotonic() - t0
         with self._cond:  # late records may still be arriving on Zenoh's threads
             summary = self.summary()
