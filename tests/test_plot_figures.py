@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from mcap.writer import Writer
-from test_record_support import client, publish, running_router, settle
+from test_record_support import client, publish, recorded, running_router, settle
 
 from tools.bench.record import synthetic_run
 from tools.cli import main as cli
@@ -25,10 +24,8 @@ def log(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plot") / "run.mcap"
     with running_router() as endpoint, client(endpoint) as sub, client(endpoint) as pub:
         with Recorder(path, session=sub) as rec:
-            settle()
-            publish(pub, synthetic_run(robots=2, steps=STEPS))
-            time.sleep(0.3)
-            rec.sync()
+            settle(pub)
+            recorded(rec, publish(pub, synthetic_run(robots=2, steps=STEPS)))
     return path
 
 

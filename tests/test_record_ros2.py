@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
-from test_record_support import client, publish, running_router, settle
+from test_record_support import client, publish, recorded, running_router, settle
 
 from tools.bench.record import synthetic_run
 from tools.log.recorder import Recorder
@@ -22,10 +21,9 @@ def log(tmp_path_factory) -> tuple[Path, list[tuple[str, bytes]]]:
     path = tmp_path_factory.mktemp("ros2") / "run.mcap"
     with running_router() as endpoint, client(endpoint) as sub, client(endpoint) as pub:
         with Recorder(path, session=sub) as rec:
-            settle()
+            settle(pub)
             sent = publish(pub, synthetic_run(robots=2, steps=10))
-            time.sleep(0.3)
-            rec.sync()
+            recorded(rec, sent)
     return path, sent
 
 

@@ -4,6 +4,7 @@ publishing through a real publisher (no tests in this module)."""
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
@@ -45,6 +46,29 @@ def wait_for(predicate, timeout: float = 5.0) -> bool:
     return predicate()
 
 
-def settle() -> None:
-    """Give a fresh subscription time to reach the router before publishing."""
-    time.sleep(0.3)
+def settle(session: zenoh.Session, key: str = "zencbf/settle", *, timeout: float = 30.0) -> None:
+    """Wait until ``session`` knows of a subscription matching ``key`` (Zenoh's matching
+    status): a fresh subscriber's declaration has reached the router and come back, so what
+    ``session`` publishes next is routed to it. No fixed sleep: a loaded machine only waits
+    longer."""
+    pub = session.declare_publisher(key)
+    try:
+        if not wait_for(lambda: pub.matching_status.matching, timeout):
+            raise AssertionError(f"no subscriber matching {key!r} after {timeout} s")
+    finally:
+        pub.undeclare()
+
+
+def recorded(rec, sent: Iterable[tuple[str, bytes]], *, timeout: float = 30.0) -> None:
+    """Wait until the recorder ``rec`` has written every (key, payload) of ``sent``: its
+    per-key counts, as of a flush, reach what was sent on each key."""
+    want = Counter(key for key, _payload in sent)
+
+    def done() -> bool:
+        rec.sync()
+        have = rec.stats()
+        return all(k in have and have[k].received >= n for k, n in want.items())
+
+    if not wait_for(done, timeout):
+        have = {k: s.received for k, s in rec.stats().items()}
+        raise AssertionError(f"recorded {have}, sent {dict(want)} after {timeout} s")

@@ -7,7 +7,7 @@ import struct
 import time
 
 import pytest
-from test_record_support import client, publish, running_router, settle
+from test_record_support import client, publish, recorded, running_router, settle, wait_for
 
 from schemas import codec
 from schemas.keys import pose_msg
@@ -28,14 +28,14 @@ def router():
         yield endpoint
 
 
-def _record(router: str, path, messages, **kwargs) -> tuple[list, dict]:
+def _record(router: str, path, messages, *, until=None, **kwargs) -> tuple[list, dict]:
+    """Record ``messages`` published through ``router``; wait until the recorder wrote
+    those of ``until`` (default: all; one publisher's samples arrive in order)."""
     with client(router) as sub, client(router) as pub:
         with Recorder(path, session=sub, **kwargs) as rec:
-            settle()
+            settle(pub)
             sent = publish(pub, messages)
-            assert rec.sync()
-            time.sleep(0.2)
-            rec.sync()
+            recorded(rec, sent if until is None else until)
         return sent, rec.stats()
 
 
@@ -80,12 +80,11 @@ def test_gaps_in_publisher_sequence_numbers_are_counted_per_key(router, tmp_path
     payload = codec.encode(pose_msg(0, "world", 0, 0, 0))
     with client(router) as sub, client(router) as pub:
         with Recorder(tmp_path / "gaps.mcap", session=sub) as rec:
-            settle()
+            settle(pub)
             publisher = pub.declare_publisher("zencbf/tb0/pose")
             for seq in [0, 1, 2, 5, 6, 9]:
                 publisher.put(payload, attachment=seq_attachment(seq))
-            time.sleep(0.3)
-            rec.sync()
+            recorded(rec, [("zencbf/tb0/pose", payload)] * 6)
             stats = rec.stats()["zencbf/tb0/pose"]
     assert (stats.received, stats.missing, stats.gaps) == (6, 4, 2)
 
@@ -123,17 +122,19 @@ def test_every_pose_also_gives_a_world_to_robot_transform(router, tmp_path):
 def test_keys_under_another_prefix_are_not_recorded(router, tmp_path):
     path = tmp_path / "run.mcap"
     payload = codec.encode(pose_msg(0, "world", 0, 0, 0))
-    _record(router, path, [("other/tb0/pose", payload), ("zencbf/tb0/pose", payload)])
+    sent = [("other/tb0/pose", payload), ("zencbf/tb0/pose", payload)]
+    _record(router, path, sent, until=sent[1:])
     topics = {m.topic for m in LogReader(path).messages()}
     assert topics == {"zencbf/tb0/pose", TF_TOPIC}
 
 
 def test_unknown_keys_under_the_prefix_are_counted_not_written(router, tmp_path):
     path = tmp_path / "run.mcap"
-    _record(router, path, [("zencbf/tb0/banana", b"\x00\x01\x00\x00")])
+    pose = ("zencbf/tb0/pose", codec.encode(pose_msg(0, "world", 0, 0, 0)))
+    _record(router, path, [("zencbf/tb0/banana", b"\x00\x01\x00\x00"), pose], until=[pose])
     meta = LogReader(path).read_all_metadata()[STATS_METADATA_NAME]
     assert json.loads(meta["unrecognised"]) == {"zencbf/tb0/banana": 1}
-    assert [m for m in LogReader(path).messages()] == []
+    assert {m.topic for m in LogReader(path).messages()} == {"zencbf/tb0/pose", TF_TOPIC}
 
 
 def test_stamp_is_read_from_big_endian_cdr_too():
@@ -146,9 +147,9 @@ def test_stamp_is_read_from_big_endian_cdr_too():
 def test_a_failing_writer_is_reported_when_the_recorder_closes(router, tmp_path):
     with client(router) as sub, client(router) as pub:
         rec = Recorder(tmp_path / "run.mcap", session=sub)
-        settle()
+        settle(pub)
         rec._writer._file.close()  # the disk goes away under the writer
         publish(pub, synthetic_run(steps=300))
-        time.sleep(0.5)
+        assert wait_for(lambda: rec._error is not None, timeout=30.0)  # its next flush failed
         with pytest.raises(RuntimeError, match="failed"):
             rec.close()

@@ -65,7 +65,7 @@ def test_replay_republishes_every_recorded_key_in_order_with_the_same_bytes(rout
     rows = _log(path)
     with client(router) as sub, client(router) as pub:
         got = _subscribe(sub, "zencbf/**")
-        settle()
+        settle(pub)
         result = replay(str(path), pub, speed=math.inf)
         assert wait_for(lambda: len(got) >= len(rows))
     assert [(k, d) for k, d, _a in got] == [(k, d) for k, d, _t in rows]
@@ -77,7 +77,7 @@ def test_replay_attaches_the_recorded_sequence_numbers(router, tmp_path):
     rows = _log(path)
     with client(router) as sub, client(router) as pub:
         got = _subscribe(sub, "zencbf/**")
-        settle()
+        settle(pub)
         replay(str(path), pub, speed=math.inf)
         assert wait_for(lambda: len(got) >= len(rows))
     assert [seq_from_attachment(a) for _k, _d, a in got] == list(range(len(rows)))
@@ -89,7 +89,8 @@ def test_replay_moves_keys_to_another_prefix(router, tmp_path):
     with client(router) as sub, client(router) as pub:
         old = _subscribe(sub, "zencbf/**")
         new = _subscribe(sub, "lab/replay/**")
-        settle()
+        settle(pub)
+        settle(pub, "lab/replay/settle")
         replay(str(path), pub, speed=math.inf, prefix="lab/replay")
         assert wait_for(lambda: len(new) >= len(rows))
     assert [k for k, _d, _a in new] == ["lab/replay" + k[len("zencbf") :] for k, _d, _t in rows]
@@ -143,7 +144,8 @@ def test_replay_command_publishes_the_log_to_the_given_router(router, tmp_path, 
     rows = _log(path)
     with client(router) as sub:
         got = _subscribe(sub, "zencbf/**")
-        settle()
+        with client(router) as probe:
+            settle(probe)  # the router knows the subscription, so the replay's session will
         assert cli(["replay", str(path), "--connect", router, "--speed", "100"]) == 0
         assert wait_for(lambda: len(got) >= len(rows))
     assert f"done: {len(rows)} samples" in capsys.readouterr().out

@@ -9,6 +9,7 @@ from contextlib import contextmanager
 
 import pytest
 import zenoh
+from test_record_support import settle
 
 from schemas import keys
 from schemas.bus import SeqPublisher
@@ -51,7 +52,7 @@ def client(endpoint: str) -> Iterator[zenoh.Session]:
 
 def test_the_live_state_keeps_the_newest_pose_of_each_robot(router):
     with client(router) as viewer, client(router) as world, LiveSource(viewer, PREFIX) as live:
-        time.sleep(0.3)  # let the subscription reach the router
+        settle(world, keys.robot_key(PREFIX, "r0", "pose"))
         pub = SeqPublisher(world, keys.robot_key(PREFIX, "r0", "pose"))
         for i in range(50):
             pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
@@ -67,7 +68,7 @@ def test_only_the_latest_sample_of_a_frequent_key_is_decoded(router):
     with client(router) as viewer, client(router) as world:
         live = LiveSource(viewer, PREFIX, rate_hz=1e-3)  # drained by hand below
         with live:
-            time.sleep(0.3)
+            settle(world, keys.robot_key(PREFIX, "r0", "pose"))
             live.drain()
             pub = SeqPublisher(world, keys.robot_key(PREFIX, "r0", "pose"))
             for i in range(50):
@@ -79,7 +80,7 @@ def test_only_the_latest_sample_of_a_frequent_key_is_decoded(router):
 
 def test_every_world_event_is_kept(router):
     with client(router) as viewer, client(router) as world, LiveSource(viewer, PREFIX) as live:
-        time.sleep(0.3)
+        settle(world, keys.world_key(PREFIX, "events"))
         pub = SeqPublisher(world, keys.world_key(PREFIX, "events"))
         for i in range(5):
             pub.put(WorldEvent(header=header(0.1 * i, "world"), seq=i, kind="contact_start"))
@@ -93,7 +94,7 @@ def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):
             keys.robot_key(PREFIX, "r3", "goal"),
             lambda s: got.append(decode(PointStamped, s.payload)),
         )
-        time.sleep(0.3)
+        settle(viewer, keys.robot_key(PREFIX, "r3", "goal"))
         live.publish_goal("r3", 1.25, -0.5)
         assert _wait_for(lambda: bool(got))
     assert (got[0].point.x, got[0].point.y) == (1.25, -0.5)
@@ -116,7 +117,8 @@ def test_on_the_ros2_wire_the_viewer_shows_poses_and_sends_goals_on_rmw_zenoh_ke
             lambda s: got.append((decode(PointStamped, s.payload), s.attachment.to_bytes())),
         )
         pub = wire.open(world, "zencbf_world").publisher("r0", "pose")
-        time.sleep(0.3)
+        settle(world, wire.robot_key("r0", "pose"))
+        settle(viewer, wire.robot_key("r3", "goal"))
         for i in range(50):
             pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
 
