@@ -22,7 +22,7 @@ from tools.log.recorder import (
 )
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")  # one router for the file: opening one takes ~0.5 s
 def router():
     with running_router() as endpoint:
         yield endpoint

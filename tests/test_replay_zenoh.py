@@ -16,7 +16,7 @@ from tools.log.replay import remap_key, replay
 STEP_NS = 20_000_000
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")  # one router for the file: opening one takes ~0.5 s
 def router():
     with running_router() as endpoint:
         yield endpoint

@@ -37,7 +37,7 @@ def _wait_for(predicate, timeout: float = 5.0) -> bool:
     return bool(predicate())
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")  # one router for the file: opening one takes ~0.5 s
 def router() -> Iterator[str]:
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     with zenoh.open(make_config(mode="router", listen=[endpoint])):
