@@ -20,7 +20,8 @@ is the ``ce-cbf`` replacement, as a pure step function on a small immutable stat
   ``stall * 2**escapes`` s: an orbit. The next hold then circulates the other way, with
   a doubled patience (the alternating, doubling search of an unknown boundary: it
   gets around any finite obstacle, and a trap's long escape is not cut short twice).
-  Progress resets ``escapes``.
+  Only progress (``d < d0 - min(eps_d, release_fraction d0)``, during the hold or
+  after it) resets ``escapes``; a release by a clear way ahead does not.
 
 Units: m, m/s, s; ``t`` and ``tie`` are dimensionless.
 """
@@ -81,7 +82,8 @@ class PolicyState(NamedTuple):
         sign: +1 (theta_cir = +pi/2) or -1 (-pi/2) in use.
         best: closest goal distance (m) since the hold began.
         stalled: time (s) since ``best`` last improved by ``progress``.
-        escapes: holds ended by a stall since the last release by progress.
+        escapes: holds ended by a stall since the robot last got eps_d (or
+            ``release_fraction d0``) closer to its goal than where a hold began.
     """
 
     hold: bool = False
@@ -137,15 +139,20 @@ def policy_step(
     """
     d = goal_distance
     escapes = state.escapes
+    # Real progress: eps_d (or half the way, below 2 eps_d) closer to the goal than where
+    # the last hold began. Only that forgets earlier stalls, whether it ends a hold or
+    # comes after one; a hold left by a clear way ahead, or by the goal coming into view,
+    # keeps the count, so the next hold at the same obstacle still turns the other way.
+    progressed = d < state.d0 - min(hold_release, config.release_fraction * state.d0)
+    if escapes and not state.hold and progressed:
+        escapes = 0
     if goal_in_view:
         picked = pick_sign(*unom, *grad, tie=config.tie)
         return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
         d0 = state.d0
-        released = d < d0 - min(hold_release, config.release_fraction * d0) or (
-            way_ahead_clear and d <= d0
-        )
-        if released:
+        released = progressed or (way_ahead_clear and d <= d0)
+        if progressed:
             escapes = 0
         best, stalled = state.best, state.stalled + dt
         if d < best - config.progress:

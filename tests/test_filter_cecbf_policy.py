@@ -145,6 +145,27 @@ def test_progress_forgets_earlier_stalls():
     assert state.escapes == 0
 
 
+def test_a_clear_release_keeps_the_escape_count_so_the_next_hold_turns_the_other_way():
+    # room-crowd seed 0, tb6: a stall turned it round (escapes 1); the way ahead then
+    # looked clear at d <= d0 without any progress. Resetting the count there made the
+    # next hold turn the first way again, and the robot orbited the same gap for 60 s.
+    escaping = PolicyState(True, 1.0, -1, 1.0, 0.0, 1)
+    state, _ = step(escaping, k=-1.0, d=0.99, ahead=True)
+    assert (state.hold, state.escapes) == (False, 1)
+    state, _ = step(state, k=0.995, d=0.99)
+    assert (state.hold, state.sign, state.escapes) == (True, -1, 1)
+
+
+def test_progress_after_a_clear_release_forgets_earlier_stalls():
+    # the robot left the obstacle by a clear way and then got eps_d closer to its goal
+    # than where the hold began: that obstacle is behind it
+    state, _ = step(PolicyState(True, 1.0, -1, 1.0, 0.0, 1), k=-1.0, d=0.99, ahead=True)
+    state, _ = step(state, k=0.0, d=0.75)
+    assert state.escapes == 1
+    state, _ = step(state, k=0.0, d=0.69)
+    assert state.escapes == 0
+
+
 # ---- in the filter: no equilibrium but the goal --------------------------------------
 
 
