@@ -14,6 +14,8 @@ world simulates those bodies and judges arrival at that look-ahead point.
 >>> cmd = c.step(Observation.example())
 >>> round(cmd.v, 3), cmd.status
 (0.2, 'no_obstacle')
+>>> round(CeCbf(k_abs=0.1, smooth=0.2).step(Observation.example()).v, 3)  # from rest
+0.026
 """
 
 from __future__ import annotations

@@ -12,6 +12,8 @@ is the ``ce-cbf`` replacement, as a pure step function on a small immutable stat
   equilibrium, where k_sts > 0 and u_nom's tangential part opposes the fixed +pi/2
   sense. ``|t| <= tie |u_nom|`` (u_nom straight at the obstacle: a head-on meeting)
   goes to ``+1``, the same for every robot.
+  Inside the tie band the sense stays what it was (a Schmitt trigger), so a u_nom
+  wavering about the band's edge does not flip it every step.
 * **Direction of a hold.** ``+1`` for every robot, as published (measured: picking a
   hold's sense from u_nom makes robots in a swap choose differently and dance around
   each other); after a stalled hold (below) the other sense, alternating.
@@ -22,6 +24,8 @@ is the ``ce-cbf`` replacement, as a pure step function on a small immutable stat
   gets around any finite obstacle, and a trap's long escape is not cut short twice).
   Only progress (``d < d0 - min(eps_d, release_fraction d0)``, during the hold or
   after it) resets ``escapes``; a release by a clear way ahead does not.
+* **Start.** As published (``k_cir > 1 - eps_c``), but not while the way ahead is clear:
+  such a hold would end at the next step by the clear-way release (``d = d0``).
 
 Units: m, m/s, s; ``t`` and ``tie`` are dimensionless.
 """
@@ -56,6 +60,9 @@ class PolicyConfig:
             ``still_distance`` m for ``still_time`` s, farther than
             ``still_goal_tolerance`` m from its goal, yields or pushes for
             ``yield_time`` s, by a coin of its own.
+        smooth: time constant (s) of the QP's smoothness term: the cost is
+            ``|u - u_nom|^2 + (smooth / dt) |u - u_prev|^2`` (:mod:`agents.filter`);
+            0 = the published cost.
     """
 
     tie: float = 0.2
@@ -68,6 +75,7 @@ class PolicyConfig:
     still_time: float = 3.0
     yield_time: float = 3.0
     still_goal_tolerance: float = 0.1
+    smooth: float = 0.0
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -94,18 +102,24 @@ class PolicyState(NamedTuple):
     escapes: int = 0
 
 
-def pick_sign(unom_x: float, unom_y: float, grad_x: float, grad_y: float, *, tie: float) -> int:
+def pick_sign(
+    unom_x: float, unom_y: float, grad_x: float, grad_y: float, *, tie: float, current: int = 1
+) -> int:
     """+1 or -1: the circulation sense along which the nominal input has a component.
 
     ``t = u_nom . R(+pi/2) g`` with ``g = grad_h / |grad_h|`` (1/m and m/s in, sign out):
-    ``-1`` when ``t < -tie |u_nom|``, else ``+1`` (ties and zero vectors included).
+    ``-1`` when ``t < -tie |u_nom|``, ``+1`` when ``t > tie |u_nom|``, and inside the
+    tie band (zero vectors included) the ``current`` sense: a Schmitt trigger, so a
+    u_nom that wavers about the band's edge does not flip the sense every step. Either
+    way u_cir opposes u_nom by at most ``tie |u_nom|``. A robot that has not circulated
+    yet has ``current = +1``: a head-on meeting goes to ``+pi/2`` for every such robot.
     """
     g = _unit(grad_x, grad_y)
     if g is None:
-        return 1
+        return current
     t = unom_x * -g[1] + unom_y * g[0]
     if abs(t) <= tie * math.hypot(unom_x, unom_y):
-        return 1
+        return current
     return 1 if t > 0 else -1
 
 
@@ -147,7 +161,7 @@ def policy_step(
     if escapes and not state.hold and progressed:
         escapes = 0
     if goal_in_view:
-        picked = pick_sign(*unom, *grad, tie=config.tie)
+        picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
         return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
         d0 = state.d0
@@ -163,11 +177,11 @@ def policy_step(
         if not released:
             return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
         state = PolicyState(False, d0, state.sign, escapes=escapes)
-    if k_cir_free > hold_threshold:
+    if k_cir_free > hold_threshold and not way_ahead_clear:
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1
         return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
-    picked = pick_sign(*unom, *grad, tie=config.tie)
+    picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
     return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
 
 

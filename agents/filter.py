@@ -301,10 +301,11 @@ class SafetyFilter:
         p, cfg = self.params, self.policy_config
         (rx, ry), (ox, oy) = robot, origin
         # The straight way to the goal, as far as the LiDAR sees it: needed while
-        # holding (release) or with the goal within range (no hold); ~9 us.
+        # holding (release), with the goal within range or when a hold would start
+        # (no hold while it is clear); ~9 us.
         reach = p.robot_radius + cfg.sight_margin
         goal_near = dist + reach <= self.max_range
-        ahead = (self.policy.state.hold or goal_near) and way_is_clear(
+        ahead = (self.policy.state.hold or goal_near or k_free > p.hold_threshold) and way_is_clear(
             directions * ranges,
             complex(rx - ox, ry - oy),
             complex(goal[0] - ox, goal[1] - oy),
@@ -394,10 +395,25 @@ class SafetyFilter:
             solver,
         )
 
+    def _target(self, unom: tuple[float, float]) -> tuple[float, float]:
+        """The point the QP projects (m/s): u_nom, or for ce-cbf with ``smooth`` > 0 s
+        the minimiser of its cost ``|u - u_nom|^2 + w |u - u_prev|^2``, ``w = smooth /
+        dt``, which is ``(u_nom + w u_prev) / (1 + w)``: that cost is ``(1 + w) |u -
+        target|^2`` plus a constant, so the QP keeps its rows, and with them its
+        guarantees, and only its objective changes."""
+        tau = self.policy_config.smooth
+        if not self.spec.policy or tau <= 0.0:
+            return unom
+        w = tau / self._dt
+        px, py = self._prev_u
+        return ((unom[0] + w * px) / (1.0 + w), (unom[1] + w * py) / (1.0 + w))
+
     def _free_step(self, unom: tuple[float, float]) -> _Step:
-        """Nothing detected: no map constraint; the input bounds still hold."""
+        """Nothing detected: no map constraint; the input bounds still hold (the
+        QP's answer with the bounds only: its target clipped)."""
         bnd = self._qp.bound
-        u = (min(max(unom[0], -bnd), bnd), min(max(unom[1], -bnd), bnd))
+        tx, ty = self._target(unom)
+        u = (min(max(tx, -bnd), bnd), min(max(ty, -bnd), bnd))
         k_sts = -self.params.speed_limit
         return (
             u,
@@ -454,7 +470,7 @@ class SafetyFilter:
         u_cir, cir = _NO_CIR, None
         if spec.circulation and (ghx != 0.0 or ghy != 0.0):
             u_cir = cir = circulation_direction(ghx, ghy, theta_cir)
-        res, status, iterations, solver = self._solve(unom, (ghx, ghy), h, cir, k_sts)
+        res, status, iterations, solver = self._solve(self._target(unom), (ghx, ghy), h, cir, k_sts)
         reason = None
         if res.feasible:
             u = (res.ux, res.uy)

@@ -67,7 +67,7 @@ class FilterParams:
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
             dropped and a circular median over ``k`` rays.
         tie, stall, progress, release_fraction, sight_margin, climb, still_distance,
-            still_time, yield_time, still_goal_tolerance: the ``ce-cbf`` policy's
+            still_time, yield_time, still_goal_tolerance, smooth: the ``ce-cbf`` policy's
             numbers (:class:`agents.direction.PolicyConfig`, which holds their
             defaults and meaning; :attr:`policy`); the other variants ignore them.
     """
@@ -99,6 +99,7 @@ class FilterParams:
     still_time: float = _POLICY.still_time
     yield_time: float = _POLICY.yield_time
     still_goal_tolerance: float = _POLICY.still_goal_tolerance
+    smooth: float = _POLICY.smooth
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -208,6 +209,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "still_time": (0.0, math.inf, False, False),
     "yield_time": (0.0, math.inf, False, False),
     "still_goal_tolerance": (0.0, math.inf, True, False),
+    "smooth": (0.0, math.inf, True, False),
 }
 #: The fields of FilterParams that make its :attr:`FilterParams.policy`.
 _POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))

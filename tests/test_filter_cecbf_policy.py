@@ -4,12 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from agents.circulation import circulation_direction
 from agents.direction import DEFAULT_CONFIG, PolicyState, pick_sign, policy_step
-from agents.filter import SafetyFilter
+from agents.filter import STEP_PERIOD, SafetyFilter
 from agents.params import FilterParams
 from agents.qp import solve_exact
 
@@ -51,15 +51,26 @@ def test_no_gradient_gives_plus_pi_over_2():
     assert pick_sign(0.2, 0.1, 0.0, 0.0, tie=TIE) == 1
 
 
+def test_inside_the_tie_band_the_sense_stays_as_it_was():
+    # a Schmitt trigger: u_nom wavering about the band's edge does not flip the sense
+    assert pick_sign(0.2, 0.01, -1.0, 0.0, tie=TIE, current=-1) == -1
+    assert pick_sign(0.2, -0.01, -1.0, 0.0, tie=TIE, current=1) == 1
+    assert pick_sign(0.2, -0.1, -1.0, 0.0, tie=TIE, current=-1) == 1
+    assert pick_sign(0.2, 0.1, -1.0, 0.0, tie=TIE, current=1) == -1
+
+
 @given(
     st.floats(-math.pi, math.pi),
     st.floats(-math.pi, math.pi),
     st.floats(0.01, 0.3),
+    st.sampled_from([1, -1]),
 )
-def test_while_not_holding_u_cir_never_opposes_u_nom_beyond_the_tie_band(a_grad, a_nom, speed):
+def test_while_not_holding_u_cir_never_opposes_u_nom_beyond_the_tie_band(
+    a_grad, a_nom, speed, sense
+):
     grad = (math.cos(a_grad), math.sin(a_grad))
     unom = (speed * math.cos(a_nom), speed * math.sin(a_nom))
-    state, _ = step(PolicyState(), k=0.5, unom=unom, grad=grad)
+    state, _ = step(PolicyState(sign=sense), k=0.5, unom=unom, grad=grad)
     assert not state.hold
     u_cir = circulation_direction(*grad, state.sign * math.pi / 2)
     assert u_cir[0] * unom[0] + u_cir[1] * unom[1] >= -TIE * speed - 1e-12
@@ -124,6 +135,14 @@ def test_far_from_the_goal_the_published_release_distance_holds():
 def test_no_hold_starts_while_the_goal_is_in_view():
     state, k = step(PolicyState(), k=0.999, d=0.3, view=True)
     assert (state.hold, k) == (False, 0.999)
+
+
+def test_no_hold_starts_while_the_way_ahead_is_clear():
+    # it would end at once by the clear-way rule (d = d0): swap-16 seed 1 had 336 such
+    # one-step holds, most of its 116 hold switches per robot-minute
+    state, k = step(PolicyState(), k=0.999, d=1.5, ahead=True)
+    assert (state.hold, k) == (False, 0.999)
+    assert step(PolicyState(), k=0.999, d=1.5, ahead=False)[0].hold
 
 
 def test_a_hold_ends_when_the_goal_comes_into_view():
@@ -224,9 +243,67 @@ def test_the_climb_is_the_input_closest_to_u_nom_that_raises_h_at_that_rate():
     rec = filt.step(ranges, (0.0, 0.0, 0.0), (1.0, 0.0))[1]
     gx, gy = rec.grad_h
     rate = DEFAULT_CONFIG.climb * params.input_bound * (abs(gx) + abs(gy))
-    expected = solve_exact(tuple(rec.u_nom), [(gx, gy, rate)], box=params.input_bound)
+    # closest in the QP's cost: from rest (u_prev = 0) its target is u_nom / (1 + w)
+    w = params.smooth / STEP_PERIOD
+    target = tuple(rec.u_nom / (1.0 + w))
+    expected = solve_exact(target, [(gx, gy, rate)], box=params.input_bound)
     assert rec.status == "climb"
     assert rec.u == pytest.approx(expected, abs=1e-6)
+
+
+# ---- the smoothness term of the QP's cost --------------------------------------------
+
+
+def _cost(u, unom, prev, w):
+    return float(np.sum((u - unom) ** 2) + w * np.sum((u - prev) ** 2))
+
+
+@settings(max_examples=60)
+@given(
+    st.floats(-math.pi, math.pi),  # bearing of a disc
+    st.floats(0.12, 0.35),  # gap to its surface
+    st.floats(-0.2, 0.2),  # previous input, x
+    st.floats(-0.2, 0.2),  # previous input, y
+    st.floats(0.005, 0.1),  # dt (s)
+)
+def test_the_smoothness_term_keeps_the_rows_and_minimises_its_cost(bearing, gap, px, py, dt):
+    """With any previous input and any dt the answer satisfies the CBF row and the box
+    (the rows are the published ones), and no feasible input has a lower cost
+    |u - u_nom|^2 + (smooth/dt) |u - u_prev|^2."""
+    params = FilterParams(smooth=0.2)
+    pose = (0.0, 0.0, 0.3)
+    center = ((gap + 0.15) * math.cos(bearing), (gap + 0.15) * math.sin(bearing))
+    filt = SafetyFilter(params)
+    filt._prev_u = (px, py)
+    rec = filt.step(disc_scan(center, 0.15, pose), pose, (2.0, 0.5), dt=dt)[1]
+    assume(rec.status == "solved")
+    u, g = rec.u, rec.grad_h
+    rhs = params.offset - rec.h
+    bound = params.input_bound
+    assert g @ u >= rhs - 1e-6
+    assert np.all(np.abs(u) <= bound + 1e-9)
+    rows = [(g[0], g[1], rhs)]
+    if rec.k_sts == rec.k_sts and np.any(rec.u_cir):
+        rows.append((rec.u_cir[0], rec.u_cir[1], rec.k_sts))
+        assert rec.u_cir @ u >= rec.k_sts - 1e-6
+    w, prev = params.smooth / dt, np.array((px, py))
+    rng = np.random.default_rng(0)
+    for cand in rng.uniform(-bound, bound, size=(400, 2)):
+        if all(a * cand[0] + b * cand[1] >= c for a, b, c in rows):
+            assert _cost(u, rec.u_nom, prev, w) <= _cost(cand, rec.u_nom, prev, w) + 1e-7
+
+
+def test_without_the_smoothness_term_the_qp_projects_u_nom_as_published():
+    params = FilterParams(smooth=0.0)
+    pose = (0.0, 0.0, 0.0)
+    filt = SafetyFilter(params)
+    filt._prev_u = (-0.1, 0.1)  # ignored
+    rec = filt.step(disc_scan((0.35, 0.05), 0.1, pose), pose, (2.0, 0.0), dt=0.02)[1]
+    assert rec.status == "solved"
+    rows = [(rec.grad_h[0], rec.grad_h[1], params.offset - rec.h)]
+    rows.append((rec.u_cir[0], rec.u_cir[1], rec.k_sts))
+    expected = solve_exact(tuple(rec.u_nom), rows, box=params.input_bound)
+    assert rec.u == pytest.approx(expected, abs=1e-5)
 
 
 @pytest.mark.parametrize("variant", ["ce-cbf-paper", "circulation", "cbf-qp"])

@@ -47,11 +47,22 @@ def make(variant="ce-cbf", **kw):
 
 
 def test_nothing_detected_applies_u_nom_clipped_to_the_bounds(variant):
-    _, rec = make(variant).step(np.full(RAYS, 0.5), POSE, (3.06, 0.3))
+    # smooth = 0: ce-cbf's smoothness term off (the other variants have none)
+    _, rec = make(variant, smooth=0.0).step(np.full(RAYS, 0.5), POSE, (3.06, 0.3))
     assert rec.status == "no_obstacle" and rec.h == 1.0 and rec.n_points == 0
     ux, uy = nominal_input(0.06, 0.0, 3.06, 0.3, p_gain=1.0, speed_limit=FilterParams().speed_limit)
     assert ux > bound()
     assert rec.u.tolist() == [bound(), uy]
+
+
+def test_nothing_detected_with_the_smoothness_term_applies_its_target_clipped():
+    f = make("ce-cbf", smooth=0.2)
+    f._prev_u = (0.1, -0.05)
+    _, rec = f.step(np.full(RAYS, 0.5), POSE, (3.06, 0.3), dt=0.02)
+    ux, uy = nominal_input(0.06, 0.0, 3.06, 0.3, p_gain=1.0, speed_limit=FilterParams().speed_limit)
+    w = 0.2 / 0.02
+    tx, ty = (ux + w * 0.1) / (1 + w), (uy - w * 0.05) / (1 + w)
+    assert rec.u.tolist() == pytest.approx([min(tx, bound()), max(min(ty, bound()), -bound())])
 
 
 def test_nothing_detected_keeps_inputs_within_bounds_for_any_goal(variant):
