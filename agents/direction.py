@@ -136,6 +136,7 @@ def policy_step(
     goal_in_view: bool = False,
     way_ahead_clear: bool = False,
     config: PolicyConfig = DEFAULT_CONFIG,
+    may_hold: bool = True,
 ) -> tuple[PolicyState, float]:
     """One step of the policy: the new state and the k_cir to use.
 
@@ -150,6 +151,10 @@ def policy_step(
             straight way to it (:func:`agents.line_of_sight.way_is_clear`): no hold.
         way_ahead_clear: the part of that way within LiDAR range is free: a hold
             ends if the robot is no farther from its goal than where the hold began.
+        config: the policy's numbers.
+        may_hold: False while the standstill rule pushes (:mod:`agents.policy`): no
+            hold starts, so the sense is mechanism 2's and ``d0`` stays the last
+            hold's (the caller ends a running hold by passing it with ``hold=False``).
     """
     d = goal_distance
     escapes = state.escapes
@@ -177,7 +182,7 @@ def policy_step(
         if not released:
             return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
         state = PolicyState(False, d0, state.sign, escapes=escapes)
-    if k_cir_free > hold_threshold and not way_ahead_clear:
+    if may_hold and k_cir_free > hold_threshold and not way_ahead_clear:
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1
         return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free

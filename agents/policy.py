@@ -13,7 +13,8 @@ free      no hold: k_cir from the published formula, the sense from u_nom
 hold      a hold (k_cir = 1, sense +pi/2) begun with no stalled hold before
 escape    a hold after a stalled hold: the other sense, doubled patience
 yield     the standstill coin said yield: held for ``yield_time`` s
-push      the standstill coin said push: no hold for ``yield_time`` s
+push      the standstill coin said push: no hold for ``yield_time`` s (the
+          hold rule runs with ``may_hold=False``: the sense is u_nom's)
 ========  =================================================================
 
 Transitions (the event recorded on the step it happens):
@@ -30,6 +31,8 @@ hold / escape      free            ``progress``: d < d0 - min(eps_d, f d0);
 hold / escape      escape / free   ``stall``: no new closest approach for
                                    ``stall * 2**escapes`` s
 any                yield / push    ``yield`` / ``push``: still for ``still_time`` s
+                                   (a push ends a running hold, and no hold starts
+                                   while it lasts)
 yield / push       by the rules    (none): ``yield_time`` s ran out
 =================  ==============  ===================================================
 
@@ -100,25 +103,13 @@ class Policy:
     ) -> PolicyOutput:
         """One step (arguments as :func:`agents.direction.policy_step`; ``robot`` is the
         centre (m), for the standstill rule)."""
-        cfg, before = self.config, self.state
-        state, k_cir = policy_step(
-            before,
-            k_cir_free=k_cir_free,
-            goal_distance=goal_distance,
-            unom=unom,
-            grad=grad,
-            dt=dt,
-            hold_release=hold_release,
-            hold_threshold=hold_threshold,
-            goal_in_view=goal_in_view,
-            way_ahead_clear=way_ahead_clear,
-            config=cfg,
-        )
-        events = (
-            _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
-            if before.hold or state.hold
-            else []
-        )
+        cfg = self.config
+        # The standstill rule first: it reads only where the robot is, so the hold rule
+        # can know whether this step pushes. A push is "no hold": a running hold ends
+        # (the event is ``push``) and none starts, so the sense is mechanism 2's. Before,
+        # the hold rule started a hold every pushing step with k_cir_free > 1 - eps_c
+        # (a wrong ``hold`` event, d0 moved) and its sense was kept: the sense then
+        # alternated with the free one from step to step (room-crowd s0 tb6).
         draws = self.standstill.draws
         self.standstill = standstill_step(
             self.standstill,
@@ -133,6 +124,26 @@ class Policy:
             goal_tolerance=cfg.still_goal_tolerance,
         )
         still = self.standstill.mode
+        before = self.state._replace(hold=False) if still == PUSH else self.state
+        state, k_cir = policy_step(
+            before,
+            k_cir_free=k_cir_free,
+            goal_distance=goal_distance,
+            unom=unom,
+            grad=grad,
+            dt=dt,
+            hold_release=hold_release,
+            hold_threshold=hold_threshold,
+            goal_in_view=goal_in_view,
+            way_ahead_clear=way_ahead_clear,
+            config=cfg,
+            may_hold=still != PUSH,
+        )
+        events = (
+            _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
+            if before.hold or state.hold
+            else []
+        )
         if still:
             state, k_cir = yield_or_push(
                 state, k_cir, mode=still, k_cir_free=k_cir_free, goal_distance=goal_distance

@@ -3,13 +3,15 @@ unchanged hold and standstill rules (agents/direction.py, agents/standstill.py).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step, yield_or_push
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
 from agents.policy import ESCAPE, FREE, HOLD, MODES, Policy
-from agents.standstill import StandstillState, standstill_step
+from agents.standstill import PUSH, StandstillState, standstill_step
 
 DT = 0.02
 EPS_D, THRESHOLD = 0.3, 0.99
@@ -66,7 +68,8 @@ def test_standing_still_draws_a_coin_yield_or_push():
 
 
 def test_the_policy_is_the_rules_it_wraps_step_for_step():
-    """Behaviour-preserving: the same k_cir and states as the rules composed by hand."""
+    """The same k_cir and states as the rules composed by hand: the standstill rule
+    first, then the hold rule, which neither keeps nor starts a hold while pushing."""
     rng = np.random.default_rng(3)
     policy = Policy(seed=11)
     state, still = PolicyState(), StandstillState()
@@ -84,15 +87,17 @@ def test_the_policy_is_the_rules_it_wraps_step_for_step():
             hold_release=EPS_D, hold_threshold=THRESHOLD, goal_in_view=view,
             way_ahead_clear=clear,
         )  # fmt: skip
-        state, k_cir = policy_step(
-            state, k_cir_free=k, goal_distance=d, unom=unom, grad=grad, dt=DT,
-            hold_release=EPS_D, hold_threshold=THRESHOLD, goal_in_view=view,
-            way_ahead_clear=clear, config=cfg,
-        )  # fmt: skip
         still = standstill_step(
             still, x=x, y=y, goal_distance=d, dt=DT, seed=11,
             still_distance=cfg.still_distance, still_time=cfg.still_time,
             yield_time=cfg.yield_time, goal_tolerance=cfg.still_goal_tolerance,
+        )  # fmt: skip
+        pushing = still.mode == PUSH
+        state, k_cir = policy_step(
+            state._replace(hold=False) if pushing else state, k_cir_free=k,
+            goal_distance=d, unom=unom, grad=grad, dt=DT, hold_release=EPS_D,
+            hold_threshold=THRESHOLD, goal_in_view=view, way_ahead_clear=clear,
+            config=cfg, may_hold=not pushing,
         )  # fmt: skip
         if still.mode:
             state, k_cir = yield_or_push(
@@ -167,3 +172,50 @@ def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
     assert run_local(generate("corridor-headon", 0), on_step=keep)["success"]
     assert seen["modes"] <= set(MODES) and {FREE, HOLD} <= seen["modes"]
     assert "hold" in seen["events"] and seen["events"] & {"yield", "push"}
+
+
+def _pushing(seed: int = 2) -> Policy:
+    """A policy that stood still (no hold) until its first coin said push (seed 2: tails)."""
+    from agents.standstill import PUSH
+
+    policy = Policy(seed=seed)
+    for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
+        _step(policy, k=0.2)
+    assert policy.standstill.mode == PUSH and policy.mode == "push"
+    return policy
+
+
+def _push_step(policy: Policy, k: float):
+    # u_nom = +y, grad h = -x: t = u_nom . R(+pi/2) g = -0.2 < -tie |u_nom|, so the free
+    # sense is -1; a hold (no stall yet) would take +1
+    return policy.step(
+        k_cir_free=k, goal_distance=2.0, unom=(0.0, 0.2), grad=(-1.0, 0.0), robot=(0.0, 0.0),
+        dt=DT, hold_release=EPS_D, hold_threshold=THRESHOLD, goal_in_view=False,
+        way_ahead_clear=False,
+    )  # fmt: skip
+
+
+def test_while_pushing_no_hold_starts_and_the_sense_follows_u_nom():
+    """Push = no hold for yield_time s: k_cir_free above 1 - eps_c starts none (no
+    ``hold`` event, d0 kept) and the sense stays mechanism 2's, step after step, however
+    k_cir_free wavers about the threshold (it flipped with it: room-crowd s0 tb6)."""
+    policy = _pushing()
+    assert math.isnan(policy.state.d0)  # no hold has begun yet
+    for k in (0.995, 0.98, 0.995, 0.999, 0.5, 0.995):
+        out = _push_step(policy, k)
+        assert (out.mode, out.event, out.sign, out.k_cir) == ("push", "", -1, k), out
+        assert not policy.state.hold and math.isnan(policy.state.d0)
+
+
+def test_a_push_ends_a_running_hold_with_the_push_event_only():
+    from agents.standstill import PUSH
+
+    policy = Policy(seed=2)
+    _step(policy, k=0.995)  # a hold starts; the robot stays where it is
+    out = None
+    for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
+        out = _step(policy, k=0.995)
+        if policy.standstill.mode:
+            break
+    assert policy.standstill.mode == PUSH
+    assert (out.mode, out.event) == ("push", "push") and not policy.state.hold
