@@ -59,7 +59,9 @@ class PolicyConfig:
             rule (:mod:`agents.standstill`): a robot that has not moved
             ``still_distance`` m for ``still_time`` s, farther than
             ``still_goal_tolerance`` m from its goal, yields or pushes for
-            ``yield_time`` s, by a coin of its own.
+            ``yield_time`` s, by a coin of its own. ``still_distance`` (0.05 m) is
+            above the rocking of a deadlocked robot turning on the spot (its centre
+            moves back and forth by 2-3 cm), which restarted the clock at 0.02 m.
         smooth: time constant (s) of the QP's smoothness term: the cost is
             ``|u - u_nom|^2 + (smooth / dt) |u - u_prev|^2`` (:mod:`agents.filter`);
             0 = the published cost.
@@ -71,7 +73,7 @@ class PolicyConfig:
     release_fraction: float = 0.5
     sight_margin: float = 0.05
     climb: float = 0.25
-    still_distance: float = 0.02
+    still_distance: float = 0.05
     still_time: float = 3.0
     yield_time: float = 3.0
     still_goal_tolerance: float = 0.1

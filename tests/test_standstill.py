@@ -88,3 +88,25 @@ def test_no_mode_changes_nothing(k):
 
 def test_a_fresh_state_has_no_anchor_yet():
     assert math.isinf(StandstillState().x)
+
+
+def test_a_deadlocked_robot_rocking_on_the_spot_draws_a_coin_by_default():
+    """A robot turning on the spot in a deadlock rocks its centre back and forth by a
+    few cm (swap4 with the Robotarium noise: 0.15-0.3 m of centre path, |v| ~0.05 m/s,
+    in 3-6 s, yet no net motion). With the default ``still_distance`` that is still
+    standing: the coin comes after ``still_time``, not whenever the rocking happens to
+    stay within a smaller radius (2 cm: the clock restarted and the coin came 3 s late,
+    the swap4 run took 16.7 s > its 15 s)."""
+    from agents.direction import DEFAULT_CONFIG as cfg
+
+    state, t = StandstillState(), 0.0
+    while state.draws == 0 and t < 3 * cfg.still_time:
+        t += DT
+        # +-1.5 cm along the heading, +-0.8 cm across: up to 3.4 cm between two positions
+        x, y = 0.015 * math.cos(2 * math.pi * t / 0.9), 0.008 * math.cos(2 * math.pi * t / 1.7)
+        state = standstill_step(
+            state, x=x, y=y, goal_distance=1.0, dt=DT, seed=7,
+            still_distance=cfg.still_distance, still_time=cfg.still_time,
+            yield_time=cfg.yield_time, goal_tolerance=cfg.still_goal_tolerance,
+        )  # fmt: skip
+    assert state.draws == 1 and t <= cfg.still_time + 2 * DT
