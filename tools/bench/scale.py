@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from schemas.scenario import ScenarioError, parse_scenario
+from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.bench.run import swap_radius
 from tools.launch.run import RunConfig, run_scenario
 from tools.launch.scenario_gen import swap_scenario_toml
@@ -70,16 +71,18 @@ class Sampler:
     def on_start(self, launcher: Any) -> None:
         import zenoh
 
-        from schemas import keys
         from schemas.codec import decode
         from schemas.messages import Clock
+        from schemas.wire import make_wire
 
         def on_clock(sample: zenoh.Sample) -> None:
             self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
 
         self._launcher = launcher
         self._session = zenoh.open(launcher.monitor_config())
-        self._session.declare_subscriber(keys.world_key(launcher.cfg.prefix, "clock"), on_clock)
+        cfg = launcher.cfg
+        wire = make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace)
+        self._session.declare_subscriber(wire.world_key("clock"), on_clock)
 
     def _tick(self, t: float) -> None:
         with self._lock:
@@ -107,12 +110,13 @@ class Sampler:
             self._session = None
 
 
-def measure(n: int, duration: float) -> dict[str, Any]:
-    """One N-robot swap through the stack; its figures (see the module docstring)."""
+def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]:
+    """One N-robot swap through the stack on ``wire`` ("ros2" or "bridge"); its figures
+    (see the module docstring)."""
     text = swap_scenario_toml(n, swap_radius(n), name=f"swap{n}", duration=duration)
     scenario = parse_scenario(text, source=f"swap --n {n}")
     sampler = Sampler(1.0, duration - 1.0)
-    cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start)
+    cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start, wire=wire)
     cfg.extra_world_args = ["--run-to-end"]
     try:
         code, summary = run_scenario(cfg)
@@ -191,6 +195,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--duration", type=float, default=12.0, help="simulated seconds per run (12)"
     )
+    parser.add_argument(
+        "--wire", choices=WIRES, default=DEFAULT_WIRE, help=f"the wire (default {DEFAULT_WIRE})"
+    )
     parser.add_argument("--md", metavar="FILE", help="write the table (with machine and commit)")
     parser.add_argument("--png", metavar="FILE", help="write the plot")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -210,7 +217,7 @@ def main(args: argparse.Namespace) -> int:
     rows = []
     for n in counts:
         try:
-            rows.append(measure(n, args.duration))
+            rows.append(measure(n, args.duration, args.wire))
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -223,7 +230,8 @@ def main(args: argparse.Namespace) -> int:
     if args.md:
         m = machine()
         head = (
-            f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g}` at "
+            f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g} "
+            f"--wire {args.wire}` at "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
             f"{m['cores']} cores, Python {m['python']}, load average "
             f"{os.getloadavg()[0]:.1f} at the end\n\n"

@@ -1,0 +1,25 @@
+"""zencbf bench scale: one small run through the stack on each wire gives every figure."""
+
+from __future__ import annotations
+
+import pytest
+
+from tools.bench.scale import measure, table
+
+pytestmark = pytest.mark.stack
+
+
+@pytest.mark.parametrize("wire", ["ros2", "bridge"])
+def test_measure_two_robots_gives_every_figure(wire: str) -> None:
+    row = measure(2, 4.0, wire)
+    assert "error" not in row, row
+    assert row["realtime_factor"] > 0 and row["window_rtf"] > 0
+    assert row["latency_p50_ms"] <= row["latency_p99_ms"]
+    cpu = row["cpu_ms_per_robot_step"]
+    assert set(cpu) == {"world", "router", "agents"}
+    # the world and the agents did work in the window (the router may use less than
+    # one clock tick of CPU time), and the split adds up
+    assert cpu["world"] > 0 and cpu["agents"] > 0 and cpu["router"] >= 0, cpu
+    assert abs(sum(cpu.values()) - row["cpu_ms_per_robot_step_total"]) < 1e-9
+    assert row["rss_mib_per_agent"] > 10
+    assert f"| 2 | {row['window_rtf']:.2f}x" in table([row])
