@@ -4,6 +4,9 @@ Every publisher attaches an 8-byte little-endian ``uint64`` sequence number per 
 (starting at 0) so that recorders can count what was lost. Subscriptions hand their
 samples to a single :class:`Inbox` (a thread-safe queue), so each process handles
 its inputs in one thread, in arrival order, outside Zenoh's callback threads.
+
+Every subscription of the wire is :func:`direct`: its callback runs in the Zenoh thread
+that received the sample.
 """
 
 from __future__ import annotations
@@ -19,6 +22,17 @@ import zenoh
 from schemas.codec import encode
 
 _SEQ = struct.Struct("<Q")
+
+
+def direct(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.Callback:
+    """``callback`` as a handler that runs in the Zenoh thread that received the sample.
+
+    zenoh-python's default hands every sample to a Python thread of its own, one thread
+    wake-up per sample; at 128 robots that is hundreds of context switches per tick in
+    the world and two per step in each agent. A direct callback must be short and must
+    not wait for other samples: take the bytes, pair or queue them, return.
+    """
+    return zenoh.handlers.Callback(callback, indirect=False)
 
 
 class SeqPublisher:
@@ -104,7 +118,7 @@ class Inbox:
             if wake is not None:
                 wake()
 
-        self._subs.append(session.declare_subscriber(key_expr, on_sample))
+        self._subs.append(session.declare_subscriber(key_expr, direct(on_sample)))
 
     def put(self, item: Received) -> None:
         """Queue ``item`` as if it had arrived (e.g. a liveliness change)."""

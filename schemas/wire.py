@@ -26,7 +26,7 @@ from typing import Any, Protocol
 import zenoh
 
 from schemas import keys
-from schemas.bus import SeqPublisher
+from schemas.bus import SeqPublisher, direct
 from schemas.codec import encode
 from schemas.ros2 import graph, names
 from schemas.ros2.attachment import attachment_seq
@@ -166,10 +166,11 @@ class _BridgeEnd:
         return SeqPublisher(self.session, self._key(owner, topic), block=block, encoder=encoder)
 
     def subscribe(self, owner: str, topic: str, callback: Callable[[zenoh.Sample], None]):
-        return self.session.declare_subscriber(self._key(owner, topic), callback)
+        return self.session.declare_subscriber(self._key(owner, topic), direct(callback))
 
     def subscribe_all(self, topic: str, robots: Iterable[str], callback):
-        return self.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
+        key = self.wire.all_robots_key(topic)
+        return self.session.declare_subscriber(key, direct(callback))
 
     def announce_all(self, topic: str, robots: Iterable[str]) -> None:
         """Nothing to announce: the bridge layout has no graph."""
@@ -461,7 +462,8 @@ class _Ros2End:
         robots = list(robots)
         own = [r for r in robots if self.wire._endpoint(r, topic) is not None]
         subs = [self.subscribe(r, topic, callback) for r in own]
-        sub = self.node.session.declare_subscriber(self.wire.all_robots_key(topic), callback)
+        key = self.wire.all_robots_key(topic)
+        sub = self.node.session.declare_subscriber(key, direct(callback))
         self.announce_all(topic, [r for r in robots if r not in own])
         return [sub, *subs] if subs else sub
 

@@ -21,5 +21,6 @@ def test_measure_two_robots_gives_every_figure(wire: str) -> None:
     # one clock tick of CPU time), and the split adds up
     assert cpu["world"] > 0 and cpu["agents"] > 0 and cpu["router"] >= 0, cpu
     assert abs(sum(cpu.values()) - row["cpu_ms_per_robot_step_total"]) < 1e-9
+    assert row["switches_per_robot_step"]["agents"] > 0
     assert row["rss_mib_per_agent"] > 10
     assert f"| 2 | {row['window_rtf']:.2f}x" in table([row])

@@ -17,6 +17,7 @@ from typing import Any
 
 import zenoh
 
+from schemas.bus import direct
 from schemas.codec import encode
 from schemas.ros2.attachment import _HEAD, GID_SIZE
 from schemas.ros2.graph import (
@@ -156,7 +157,8 @@ class Ros2Node:
         self, topic: str, type_name: str, callback: Callable[[zenoh.Sample], None]
     ) -> zenoh.Subscriber:
         """Subscribe to ``topic`` (its data key) and announce it with an MS token."""
-        sub = self.session.declare_subscriber(data_key(self.domain, topic, type_name), callback)
+        key = data_key(self.domain, topic, type_name)
+        sub = self.session.declare_subscriber(key, direct(callback))
         self.announce_subscription(topic, type_name)
         return sub
 

@@ -9,6 +9,9 @@ processes, no recorder; lockstep), and per N:
 * CPU seconds per robot-step, split into world, router and agents: each process's
   user + system time (``/proc/<pid>/stat``) between simulated times 1 s and
   ``duration - 1`` s, read when the world's clock passes them, divided by N x ticks;
+* context switches per robot-step, the same split (every thread's voluntary and
+  involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
+  to sleep and wakes it;
 * resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents.
 
 ``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
@@ -44,6 +47,25 @@ def process_cpu_s(pid: int) -> float | None:
     except OSError:
         return None
     return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def process_switches(pid: int) -> int | None:
+    """Context switches (voluntary + involuntary) of all of ``pid``'s live threads so far,
+    or None when it is gone: each one is a thread going to sleep or being preempted."""
+    total = 0
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return None
+    for tid in tasks:
+        try:
+            text = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+        except OSError:
+            continue  # the thread ended meanwhile
+        for line in text.splitlines():
+            if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
+                total += int(line.split()[1])
+    return total
 
 
 def process_rss_mib(pid: int) -> float | None:
@@ -93,6 +115,7 @@ class Sampler:
 
     def _read(self, t: float) -> dict[str, Any]:
         cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
+        switches: dict[str, int] = dict.fromkeys(cpu, 0)
         rss = []
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
@@ -100,9 +123,10 @@ class Sampler:
                 continue
             used = process_cpu_s(child.proc.pid)
             cpu[role] += used or 0.0
+            switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
                 rss.append(process_rss_mib(child.proc.pid) or 0.0)
-        return {"t": t, "wall": time.monotonic(), "cpu": cpu, "rss": rss}
+        return {"t": t, "wall": time.monotonic(), "cpu": cpu, "switches": switches, "rss": rss}
 
     def close(self) -> None:
         if self._session is not None:
@@ -127,6 +151,7 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
     a, b = sampler.readings
     ticks = (b["t"] - a["t"]) / scenario.dt
     per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
+    switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
     return {
         "robots": n,
         "realtime_factor": summary["realtime_factor"],
@@ -135,6 +160,7 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
         "latency_p99_ms": summary["scan_to_command"]["p99_ms"],
         "cpu_ms_per_robot_step": per_step,
         "cpu_ms_per_robot_step_total": sum(per_step.values()),
+        "switches_per_robot_step": switches,
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
     }
@@ -144,18 +170,20 @@ def table(rows: list[dict[str, Any]]) -> str:
     """The markdown table of :func:`measure` results."""
     lines = [
         "| agents | real-time factor | latency p50 / p99 (ms) | CPU ms per robot-step: world "
-        "/ router / agents / all | RSS per agent (MiB) |",
-        "|---:|---:|---:|---:|---:|",
+        "/ router / agents / all | context switches per robot-step: world / router / agents "
+        "| RSS per agent (MiB) |",
+        "|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['robots']} | {r['error']} | | | |")
+            lines.append(f"| {r['robots']} | {r['error']} | | | | |")
             continue
-        c = r["cpu_ms_per_robot_step"]
+        c, w = r["cpu_ms_per_robot_step"], r["switches_per_robot_step"]
         lines.append(
             f"| {r['robots']} | {r['window_rtf']:.2f}x | {r['latency_p50_ms']:.1f} / "
             f"{r['latency_p99_ms']:.1f} | {c['world']:.3f} / {c['router']:.3f} / "
             f"{c['agents']:.3f} / {r['cpu_ms_per_robot_step_total']:.3f} | "
+            f"{w['world']:.1f} / {w['router']:.1f} / {w['agents']:.1f} | "
             f"{r['rss_mib_per_agent']:.0f} |"
         )
     return "\n".join(lines)
