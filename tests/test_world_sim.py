@@ -203,3 +203,25 @@ def test_replaying_the_published_commands_reproduces_the_published_run():
         if t + 1 in scans:
             assert np.abs(sim.scan(0) - ref["ranges"][scans[t + 1]]).max() <= 1e-6
     assert sim.summary()["contacts"] == 0
+
+
+def test_batched_body_access_is_the_bodies_own_values() -> None:
+    """Sim sets and reads every robot body in one pymunk.batch call: the velocities it sets
+    are each body's own, and after each step its poses are each body's position and angle,
+    bit for bit, in a scene where robots bump into walls, discs and each other."""
+    from tools.bench.world import bench_scenario
+
+    sim = Sim(bench_scenario(9))
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        vx, vy, w = rng.uniform(-0.3, 0.3, (3, sim.n))
+        sim._batch.set_velocities(vx, vy, w)
+        for i, body in enumerate(sim._bodies):
+            assert tuple(body.velocity) == (vx[i], vy[i]) and body.angular_velocity == w[i]
+        sim.step(np.column_stack([rng.uniform(0.0, 0.3, sim.n), rng.uniform(-2.0, 2.0, sim.n)]))
+        for i, body in enumerate(sim._bodies):
+            assert (sim._pose[i, 0], sim._pose[i, 1], sim._pose[i, 2]) == (
+                *body.position,
+                body.angle,
+            )
+    assert sum(s.obstacle_contacts + s.robot_contacts for s in sim.stats()) > 0

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+import pymunk.batch
 
 from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD, ROBOT_RADIUS
 from schemas.scenario import Scenario
@@ -123,6 +124,53 @@ class RobotStats:
         return self.obstacle_contacts + self.robot_contacts
 
 
+class _BodyBatch:
+    """The robots' bodies read and written in one call each (:mod:`pymunk.batch`), not
+    attribute by attribute: at 128 robots the per-body Python setters and getters cost
+    about as much as the physics. The same doubles go in and come out as through the
+    attributes (a test steps both ways and compares every pose bit for bit).
+
+    pymunk's batch functions walk every body of the space in its own order, the space's
+    static body (which holds the obstacles) included; ``rows`` are where the robots are in
+    that order, and the static body's row keeps its zero velocity.
+    """
+
+    _SET = pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY
+    _GET = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
+
+    def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]) -> None:
+        self._space = space
+        buf = pymunk.batch.Buffer()
+        pymunk.batch.get_space_bodies(space, pymunk.batch.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.int64).tolist()
+        row_of = {k: j for j, k in enumerate(ids)}
+        others = set(ids) - {b.id for b in bodies}
+        static = space.static_body
+        if others - {static.id} or len(ids) > len(bodies) + 1:
+            raise RuntimeError("world.sim: the space holds bodies other than the robots'")
+        if tuple(static.velocity) != (0.0, 0.0) or static.angular_velocity != 0.0:
+            raise RuntimeError("world.sim: the static body moves")
+        self.rows = np.array([row_of[b.id] for b in bodies], dtype=np.intp)  # robot -> row
+        self._get = pymunk.batch.Buffer()
+        self._set = pymunk.batch.Buffer()
+        self._vel = np.zeros((len(ids), 3))  # per row: vx, vy (m/s), omega (rad/s)
+
+    def set_velocities(self, vx: np.ndarray, vy: np.ndarray, omega: np.ndarray) -> None:
+        """Every robot's velocity (m/s, shape (R,) each, robot order) and turn rate (rad/s)."""
+        r = self.rows
+        self._vel[r, 0], self._vel[r, 1], self._vel[r, 2] = vx, vy, omega
+        self._set.set_float_buf(self._vel.tobytes())
+        pymunk.batch.set_space_bodies(self._space, self._SET, self._set)
+
+    def read_poses(self, pose: np.ndarray) -> None:
+        """Fill ``pose`` (shape (R, 3), robot order) with each body's x, y (m) and angle (rad)."""
+        self._get.clear()
+        pymunk.batch.get_space_bodies(self._space, self._GET, self._get)
+        raw = np.frombuffer(self._get.float_buf(), dtype=np.float64).reshape(-1, 3)[self.rows]
+        # per body: angle, x, y (pymunk.batch.get_body_layout)
+        pose[:, 0], pose[:, 1], pose[:, 2] = raw[:, 1], raw[:, 2], raw[:, 0]
+
+
 class Sim:
     """The world of one scenario: physics, LiDAR and bookkeeping.
 
@@ -190,6 +238,7 @@ class Sim:
             space.add(body, shape)
             self._shape_owner[shape] = ("robot", i)
             self._bodies.append(body)
+        self._batch = _BodyBatch(space, self._bodies)
         space.on_collision(_ROBOT, _OBSTACLE, begin=self._on_begin, separate=self._on_separate)
         space.on_collision(_ROBOT, _ROBOT, begin=self._on_begin, separate=self._on_separate)
         self._touch: dict[tuple[int, str], set[pymunk.Shape]] = {}
@@ -238,15 +287,7 @@ class Sim:
         cmd = self.actuators.apply(cmd)
         th = self._pose[:, 2]
         v = cmd[:, 0]
-        for body, bvx, bvy, w in zip(
-            self._bodies,
-            (v * np.cos(th)).tolist(),
-            (v * np.sin(th)).tolist(),
-            cmd[:, 1].tolist(),
-            strict=True,
-        ):
-            body.velocity = (bvx, bvy)
-            body.angular_velocity = w
+        self._batch.set_velocities(v * np.cos(th), v * np.sin(th), cmd[:, 1])
         self._pending = []
         # Two substeps: the first moves by the command and lets the solver remove the part
         # of it that pushes into a contact; the second moves with what is left and pushes out
@@ -274,12 +315,7 @@ class Sim:
         )
 
     def _read_poses(self) -> None:
-        pose = self._pose
-        for i, body in enumerate(self._bodies):
-            x, y = body.position
-            pose[i, 0] = x
-            pose[i, 1] = y
-            pose[i, 2] = body.angle
+        self._batch.read_poses(self._pose)
         self._scans = None
 
     def _observe(self, moved: np.ndarray) -> list[Event]:
