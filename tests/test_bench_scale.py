@@ -23,4 +23,5 @@ def test_measure_two_robots_gives_every_figure(wire: str) -> None:
     assert abs(sum(cpu.values()) - row["cpu_ms_per_robot_step_total"]) < 1e-9
     assert row["switches_per_robot_step"]["agents"] > 0
     assert row["rss_mib_per_agent"] > 10
+    assert 0 < row["private_mib_per_agent"] <= row["rss_mib_per_agent"]
     assert f"| 2 | {row['window_rtf']:.2f}x" in table([row])

@@ -12,7 +12,9 @@ processes, no recorder; lockstep), and per N:
 * context switches per robot-step, the same split (every thread's voluntary and
   involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
   to sleep and wakes it;
-* resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents.
+* resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents,
+  and the part of it no other process shares (private pages, ``smaps_rollup``): the
+  shared libraries' pages count in every agent's RSS but are in memory once.
 
 ``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
 Runs need the machine to themselves: another job beside them slows every figure.
@@ -47,6 +49,21 @@ def process_cpu_s(pid: int) -> float | None:
     except OSError:
         return None
     return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def process_private_mib(pid: int) -> float | None:
+    """Memory only ``pid`` holds (MiB): its private clean and dirty pages
+    (``/proc/<pid>/smaps_rollup``), what one more such process costs the machine; the
+    libraries' pages it shares with the other agents are not in it. None when it is gone."""
+    try:
+        text = Path(f"/proc/{pid}/smaps_rollup").read_text()
+    except OSError:
+        return None
+    kib = 0
+    for line in text.splitlines():
+        if line.startswith(("Private_Clean:", "Private_Dirty:")):
+            kib += int(line.split()[1])
+    return kib / 1024.0
 
 
 def process_switches(pid: int) -> int | None:
@@ -116,7 +133,7 @@ class Sampler:
     def _read(self, t: float) -> dict[str, Any]:
         cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
         switches: dict[str, int] = dict.fromkeys(cpu, 0)
-        rss = []
+        rss, private = [], []
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
             if role not in cpu:
@@ -126,7 +143,15 @@ class Sampler:
             switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
                 rss.append(process_rss_mib(child.proc.pid) or 0.0)
-        return {"t": t, "wall": time.monotonic(), "cpu": cpu, "switches": switches, "rss": rss}
+                private.append(process_private_mib(child.proc.pid) or 0.0)
+        return {
+            "t": t,
+            "wall": time.monotonic(),
+            "cpu": cpu,
+            "switches": switches,
+            "rss": rss,
+            "private": private,
+        }
 
     def close(self) -> None:
         if self._session is not None:
@@ -162,6 +187,7 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
         "cpu_ms_per_robot_step_total": sum(per_step.values()),
         "switches_per_robot_step": switches,
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
+        "private_mib_per_agent": statistics.median(b["private"]) if b["private"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
     }
 
@@ -171,7 +197,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| agents | real-time factor | latency p50 / p99 (ms) | CPU ms per robot-step: world "
         "/ router / agents / all | context switches per robot-step: world / router / agents "
-        "| RSS per agent (MiB) |",
+        "| RSS / private memory per agent (MiB) |",
         "|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
@@ -184,13 +210,14 @@ def table(rows: list[dict[str, Any]]) -> str:
             f"{r['latency_p99_ms']:.1f} | {c['world']:.3f} / {c['router']:.3f} / "
             f"{c['agents']:.3f} / {r['cpu_ms_per_robot_step_total']:.3f} | "
             f"{w['world']:.1f} / {w['router']:.1f} / {w['agents']:.1f} | "
-            f"{r['rss_mib_per_agent']:.0f} |"
+            f"{r['rss_mib_per_agent']:.0f} / {r['private_mib_per_agent']:.0f} |"
         )
     return "\n".join(lines)
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    """Real-time factor, latency and CPU per robot-step against the robot count."""
+    """Real-time factor, latency, CPU per robot-step and memory per agent against the
+    robot count."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -198,7 +225,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
     ok = [r for r in rows if "error" not in r]
     n = [r["robots"] for r in ok]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
     axes[0].plot(n, [r["window_rtf"] for r in ok], "o-")
     axes[0].axhline(1.0, color="grey", lw=0.8)
     axes[0].set(xscale="log", yscale="log", xlabel="agent processes", ylabel="real-time factor")
@@ -213,6 +240,10 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
         bottom = [a + b for a, b in zip(bottom, vals, strict=True)]
     axes[2].set(xlabel="agent processes", ylabel="CPU ms per robot-step")
     axes[2].legend()
+    axes[3].plot(n, [r["rss_mib_per_agent"] for r in ok], "o-", label="RSS")
+    axes[3].plot(n, [r["private_mib_per_agent"] for r in ok], "s--", label="private")
+    axes[3].set(xscale="log", xlabel="agent processes", ylabel="MiB per agent", ylim=(0, None))
+    axes[3].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
