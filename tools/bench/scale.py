@@ -12,6 +12,7 @@ processes, no recorder; lockstep), and per N:
 * context switches per robot-step, the same split (every thread's voluntary and
   involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
   to sleep and wakes it;
+* the load average (1 min) after each run: the machine's other work slows every figure;
 * resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents,
   and the part of it no other process shares (private pages, ``smaps_rollup``): the
   shared libraries' pages count in every agent's RSS but are in memory once.
@@ -189,6 +190,7 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
         "private_mib_per_agent": statistics.median(b["private"]) if b["private"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
+        "load_average": os.getloadavg()[0],
     }
 
 
@@ -197,12 +199,12 @@ def table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| agents | real-time factor | latency p50 / p99 (ms) | CPU ms per robot-step: world "
         "/ router / agents / all | context switches per robot-step: world / router / agents "
-        "| RSS / private memory per agent (MiB) |",
-        "|---:|---:|---:|---:|---:|---:|",
+        "| RSS / private memory per agent (MiB) | load average |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['robots']} | {r['error']} | | | | |")
+            lines.append(f"| {r['robots']} | {r['error']} | | | | | |")
             continue
         c, w = r["cpu_ms_per_robot_step"], r["switches_per_robot_step"]
         lines.append(
@@ -210,7 +212,8 @@ def table(rows: list[dict[str, Any]]) -> str:
             f"{r['latency_p99_ms']:.1f} | {c['world']:.3f} / {c['router']:.3f} / "
             f"{c['agents']:.3f} / {r['cpu_ms_per_robot_step_total']:.3f} | "
             f"{w['world']:.1f} / {w['router']:.1f} / {w['agents']:.1f} | "
-            f"{r['rss_mib_per_agent']:.0f} / {r['private_mib_per_agent']:.0f} |"
+            f"{r['rss_mib_per_agent']:.0f} / {r['private_mib_per_agent']:.0f} | "
+            f"{r['load_average']:.1f} |"
         )
     return "\n".join(lines)
 
@@ -274,6 +277,7 @@ def main(args: argparse.Namespace) -> int:
         print("error: --duration must be > 2 s and --robots >= 1", file=sys.stderr)
         return 2
     rows = []
+    load0 = os.getloadavg()[0]
     for n in counts:
         try:
             rows.append(measure(n, args.duration, args.wire))
@@ -292,8 +296,8 @@ def main(args: argparse.Namespace) -> int:
             f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g} "
             f"--wire {args.wire}` at "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
-            f"{m['cores']} cores, Python {m['python']}, load average "
-            f"{os.getloadavg()[0]:.1f} at the end\n\n"
+            f"{m['cores']} cores, Python {m['python']}; load average (1 min) {load0:.1f} at "
+            f"the start, {os.getloadavg()[0]:.1f} at the end, and after each N in the table\n\n"
         )
         Path(args.md).write_text(head + text + "\n")
     if args.png:
