@@ -225,6 +225,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     ok = [r for r in rows if "error" not in r]
     n = [r["robots"] for r in ok]
@@ -247,6 +248,9 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     axes[3].plot(n, [r["private_mib_per_agent"] for r in ok], "s--", label="private")
     axes[3].set(xscale="log", xlabel="agent processes", ylabel="MiB per agent", ylim=(0, None))
     axes[3].legend()
+    for ax in (axes[0], axes[1], axes[3]):  # the N measured as ticks, no minor labels
+        ax.set_xticks(n, [str(x) for x in n])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
