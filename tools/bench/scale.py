@@ -9,7 +9,13 @@ processes, no recorder; lockstep), and per N:
 * CPU seconds per robot-step, split into world, router and agents: each process's
   user + system time (``/proc/<pid>/stat``) between simulated times 1 s and
   ``duration - 1`` s, read when the world's clock passes them, divided by N x ticks;
-* resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents.
+* context switches per robot-step, the same split (every thread's voluntary and
+  involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
+  to sleep and wakes it;
+* the load average (1 min) after each run: the machine's other work slows every figure;
+* resident memory per agent (MiB, ``VmRSS`` at the second reading), median over agents,
+  and the part of it no other process shares (private pages, ``smaps_rollup``): the
+  shared libraries' pages count in every agent's RSS but are in memory once.
 
 ``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
 Runs need the machine to themselves: another job beside them slows every figure.
@@ -28,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from schemas.scenario import ScenarioError, parse_scenario
+from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.bench.run import swap_radius
 from tools.launch.run import RunConfig, run_scenario
 from tools.launch.scenario_gen import swap_scenario_toml
@@ -43,6 +50,40 @@ def process_cpu_s(pid: int) -> float | None:
     except OSError:
         return None
     return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def process_private_mib(pid: int) -> float | None:
+    """Memory only ``pid`` holds (MiB): its private clean and dirty pages
+    (``/proc/<pid>/smaps_rollup``), what one more such process costs the machine; the
+    libraries' pages it shares with the other agents are not in it. None when it is gone."""
+    try:
+        text = Path(f"/proc/{pid}/smaps_rollup").read_text()
+    except OSError:
+        return None
+    kib = 0
+    for line in text.splitlines():
+        if line.startswith(("Private_Clean:", "Private_Dirty:")):
+            kib += int(line.split()[1])
+    return kib / 1024.0
+
+
+def process_switches(pid: int) -> int | None:
+    """Context switches (voluntary + involuntary) of all of ``pid``'s live threads so far,
+    or None when it is gone: each one is a thread going to sleep or being preempted."""
+    total = 0
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return None
+    for tid in tasks:
+        try:
+            text = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+        except OSError:
+            continue  # the thread ended meanwhile
+        for line in text.splitlines():
+            if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
+                total += int(line.split()[1])
+    return total
 
 
 def process_rss_mib(pid: int) -> float | None:
@@ -70,16 +111,18 @@ class Sampler:
     def on_start(self, launcher: Any) -> None:
         import zenoh
 
-        from schemas import keys
         from schemas.codec import decode
         from schemas.messages import Clock
+        from schemas.wire import make_wire
 
         def on_clock(sample: zenoh.Sample) -> None:
             self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
 
         self._launcher = launcher
         self._session = zenoh.open(launcher.monitor_config())
-        self._session.declare_subscriber(keys.world_key(launcher.cfg.prefix, "clock"), on_clock)
+        cfg = launcher.cfg
+        wire = make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace)
+        self._session.declare_subscriber(wire.world_key("clock"), on_clock)
 
     def _tick(self, t: float) -> None:
         with self._lock:
@@ -90,16 +133,26 @@ class Sampler:
 
     def _read(self, t: float) -> dict[str, Any]:
         cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
-        rss = []
+        switches: dict[str, int] = dict.fromkeys(cpu, 0)
+        rss, private = [], []
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
             if role not in cpu:
                 continue
             used = process_cpu_s(child.proc.pid)
             cpu[role] += used or 0.0
+            switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
                 rss.append(process_rss_mib(child.proc.pid) or 0.0)
-        return {"t": t, "wall": time.monotonic(), "cpu": cpu, "rss": rss}
+                private.append(process_private_mib(child.proc.pid) or 0.0)
+        return {
+            "t": t,
+            "wall": time.monotonic(),
+            "cpu": cpu,
+            "switches": switches,
+            "rss": rss,
+            "private": private,
+        }
 
     def close(self) -> None:
         if self._session is not None:
@@ -107,12 +160,13 @@ class Sampler:
             self._session = None
 
 
-def measure(n: int, duration: float) -> dict[str, Any]:
-    """One N-robot swap through the stack; its figures (see the module docstring)."""
+def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]:
+    """One N-robot swap through the stack on ``wire`` ("ros2" or "bridge"); its figures
+    (see the module docstring)."""
     text = swap_scenario_toml(n, swap_radius(n), name=f"swap{n}", duration=duration)
     scenario = parse_scenario(text, source=f"swap --n {n}")
     sampler = Sampler(1.0, duration - 1.0)
-    cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start)
+    cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start, wire=wire)
     cfg.extra_world_args = ["--run-to-end"]
     try:
         code, summary = run_scenario(cfg)
@@ -123,6 +177,7 @@ def measure(n: int, duration: float) -> dict[str, Any]:
     a, b = sampler.readings
     ticks = (b["t"] - a["t"]) / scenario.dt
     per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
+    switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
     return {
         "robots": n,
         "realtime_factor": summary["realtime_factor"],
@@ -131,8 +186,11 @@ def measure(n: int, duration: float) -> dict[str, Any]:
         "latency_p99_ms": summary["scan_to_command"]["p99_ms"],
         "cpu_ms_per_robot_step": per_step,
         "cpu_ms_per_robot_step_total": sum(per_step.values()),
+        "switches_per_robot_step": switches,
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
+        "private_mib_per_agent": statistics.median(b["private"]) if b["private"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
+        "load_average": os.getloadavg()[0],
     }
 
 
@@ -140,33 +198,38 @@ def table(rows: list[dict[str, Any]]) -> str:
     """The markdown table of :func:`measure` results."""
     lines = [
         "| agents | real-time factor | latency p50 / p99 (ms) | CPU ms per robot-step: world "
-        "/ router / agents / all | RSS per agent (MiB) |",
-        "|---:|---:|---:|---:|---:|",
+        "/ router / agents / all | context switches per robot-step: world / router / agents "
+        "| RSS / private memory per agent (MiB) | load average |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['robots']} | {r['error']} | | | |")
+            lines.append(f"| {r['robots']} | {r['error']} | | | | | |")
             continue
-        c = r["cpu_ms_per_robot_step"]
+        c, w = r["cpu_ms_per_robot_step"], r["switches_per_robot_step"]
         lines.append(
             f"| {r['robots']} | {r['window_rtf']:.2f}x | {r['latency_p50_ms']:.1f} / "
             f"{r['latency_p99_ms']:.1f} | {c['world']:.3f} / {c['router']:.3f} / "
             f"{c['agents']:.3f} / {r['cpu_ms_per_robot_step_total']:.3f} | "
-            f"{r['rss_mib_per_agent']:.0f} |"
+            f"{w['world']:.1f} / {w['router']:.1f} / {w['agents']:.1f} | "
+            f"{r['rss_mib_per_agent']:.0f} / {r['private_mib_per_agent']:.0f} | "
+            f"{r['load_average']:.1f} |"
         )
     return "\n".join(lines)
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    """Real-time factor, latency and CPU per robot-step against the robot count."""
+    """Real-time factor, latency, CPU per robot-step and memory per agent against the
+    robot count."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     ok = [r for r in rows if "error" not in r]
     n = [r["robots"] for r in ok]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
     axes[0].plot(n, [r["window_rtf"] for r in ok], "o-")
     axes[0].axhline(1.0, color="grey", lw=0.8)
     axes[0].set(xscale="log", yscale="log", xlabel="agent processes", ylabel="real-time factor")
@@ -181,6 +244,13 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
         bottom = [a + b for a, b in zip(bottom, vals, strict=True)]
     axes[2].set(xlabel="agent processes", ylabel="CPU ms per robot-step")
     axes[2].legend()
+    axes[3].plot(n, [r["rss_mib_per_agent"] for r in ok], "o-", label="RSS")
+    axes[3].plot(n, [r["private_mib_per_agent"] for r in ok], "s--", label="private")
+    axes[3].set(xscale="log", xlabel="agent processes", ylabel="MiB per agent", ylim=(0, None))
+    axes[3].legend()
+    for ax in (axes[0], axes[1], axes[3]):  # the N measured as ticks, no minor labels
+        ax.set_xticks(n, [str(x) for x in n])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -190,6 +260,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robots", default=DEFAULT_ROBOTS, help=f"N values ({DEFAULT_ROBOTS})")
     parser.add_argument(
         "--duration", type=float, default=12.0, help="simulated seconds per run (12)"
+    )
+    parser.add_argument(
+        "--wire", choices=WIRES, default=DEFAULT_WIRE, help=f"the wire (default {DEFAULT_WIRE})"
     )
     parser.add_argument("--md", metavar="FILE", help="write the table (with machine and commit)")
     parser.add_argument("--png", metavar="FILE", help="write the plot")
@@ -208,9 +281,10 @@ def main(args: argparse.Namespace) -> int:
         print("error: --duration must be > 2 s and --robots >= 1", file=sys.stderr)
         return 2
     rows = []
+    load0 = os.getloadavg()[0]
     for n in counts:
         try:
-            rows.append(measure(n, args.duration))
+            rows.append(measure(n, args.duration, args.wire))
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -223,10 +297,11 @@ def main(args: argparse.Namespace) -> int:
     if args.md:
         m = machine()
         head = (
-            f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g}` at "
+            f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g} "
+            f"--wire {args.wire}` at "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
-            f"{m['cores']} cores, Python {m['python']}, load average "
-            f"{os.getloadavg()[0]:.1f} at the end\n\n"
+            f"{m['cores']} cores, Python {m['python']}; load average (1 min) {load0:.1f} at "
+            f"the start, {os.getloadavg()[0]:.1f} at the end, and after each N in the table\n\n"
         )
         Path(args.md).write_text(head + text + "\n")
     if args.png:
