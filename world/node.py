@@ -518,7 +518,10 @@ class WorldNode:
         self.loop_s = time.monotonic() - start_wall
         # The final state goes on the wire too, so a log holds every pose the run had.
         last_t = self.sim.time - self.scenario.dt  # the last observation that was stepped on
-        self._end_stamp = _stamp_key(self.publish_observations())
+        # Set before the final poses go out: an agent's answer to them (not booked) can be
+        # back in a callback thread before publish_observations() returns.
+        self._end_stamp = _stamp_key(Time.from_sec(self.sim.time))
+        self.publish_observations()
         self._drain(0.2)
         if self.opt.clock == "lockstep" and self.sim.tick:
             # A record travels apart from its command: on a loaded machine the last
