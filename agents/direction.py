@@ -139,6 +139,7 @@ def policy_step(
     way_ahead_clear: bool = False,
     config: PolicyConfig = DEFAULT_CONFIG,
     may_hold: bool = True,
+    may_release: bool = True,
 ) -> tuple[PolicyState, float]:
     """One step of the policy: the new state and the k_cir to use.
 
@@ -157,9 +158,16 @@ def policy_step(
         may_hold: False while the standstill rule pushes (:mod:`agents.policy`): no
             hold starts, so the sense is mechanism 2's and ``d0`` stays the last
             hold's (the caller ends a running hold by passing it with ``hold=False``).
+        may_release: False while the standstill rule yields (:mod:`agents.policy`): a
+            running hold is the yield's and lasts as long as the yield does, whatever
+            the release rules say (the stall clock still runs, ``d0`` stays); the
+            rules apply to it again once the yield is over.
     """
     d = goal_distance
     escapes = state.escapes
+    if state.hold and not may_release:
+        best, stalled = _closest_approach(state, d, dt, config.progress)
+        return PolicyState(True, state.d0, state.sign, best, stalled, escapes), 1.0
     # Real progress: eps_d (or half the way, below 2 eps_d) closer to the goal than where
     # the last hold began. Only that forgets earlier stalls, whether it ends a hold or
     # comes after one; a hold left by a clear way ahead, or by the goal coming into view,
@@ -175,9 +183,7 @@ def policy_step(
         released = progressed or (way_ahead_clear and d <= d0)
         if progressed:
             escapes = 0
-        best, stalled = state.best, state.stalled + dt
-        if d < best - config.progress:
-            best, stalled = d, 0.0
+        best, stalled = _closest_approach(state, d, dt, config.progress)
         if not released and stalled > config.stall * 2.0**escapes:
             released = True
             escapes += 1
@@ -190,6 +196,17 @@ def policy_step(
         return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
     return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
+
+
+def _closest_approach(
+    state: PolicyState, d: float, dt: float, progress: float
+) -> tuple[float, float]:
+    """A running hold's closest goal distance ``best`` (m) and the time ``stalled`` (s)
+    since it last improved by ``progress`` (m), after a step of ``dt`` s at goal distance
+    ``d`` (m)."""
+    if d < state.best - progress:
+        return d, 0.0
+    return state.best, state.stalled + dt
 
 
 def yield_or_push(

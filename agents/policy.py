@@ -12,7 +12,8 @@ mode      meaning
 free      no hold: k_cir from the published formula, the sense from u_nom
 hold      a hold (k_cir = 1, sense +pi/2) begun with no stalled hold before
 escape    a hold after a stalled hold: the other sense, doubled patience
-yield     the standstill coin said yield: held for ``yield_time`` s
+yield     the standstill coin said yield: held for ``yield_time`` s (the
+          hold rule runs with ``may_release=False``: no release while it lasts)
 push      the standstill coin said push: no hold for ``yield_time`` s (the
           hold rule runs with ``may_hold=False``: the sense is u_nom's)
 ========  =================================================================
@@ -32,7 +33,8 @@ hold / escape      escape / free   ``stall``: no new closest approach for
                                    ``stall * 2**escapes`` s
 any                yield / push    ``yield`` / ``push``: still for ``still_time`` s
                                    (a push ends a running hold, and no hold starts
-                                   while it lasts)
+                                   while it lasts; a yield keeps a running hold or
+                                   starts one, and none ends while it lasts)
 yield / push       by the rules    (none): ``yield_time`` s ran out
 =================  ==============  ===================================================
 
@@ -124,6 +126,12 @@ class Policy:
             goal_tolerance=cfg.still_goal_tolerance,
         )
         still = self.standstill.mode
+        # A yield is "hold for yield_time s": while it lasts the hold rule keeps a running
+        # hold (may_release=False). Before, it could release the hold (``clear``: the way
+        # ahead free and d <= d0) and yield_or_push started another at once with d0 = d,
+        # so the next step released it again: a ``clear`` event every step of the yield
+        # (swap4 with Robotarium noise, corridor-headon s0) and d0 never where the yield
+        # began.
         before = self.state._replace(hold=False) if still == PUSH else self.state
         state, k_cir = policy_step(
             before,
@@ -138,6 +146,7 @@ class Policy:
             way_ahead_clear=way_ahead_clear,
             config=cfg,
             may_hold=still != PUSH,
+            may_release=still != YIELD,
         )
         events = (
             _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)

@@ -11,7 +11,7 @@ from agents.direction import DEFAULT_CONFIG, PolicyState, policy_step, yield_or_
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
 from agents.policy import ESCAPE, FREE, HOLD, MODES, Policy
-from agents.standstill import PUSH, StandstillState, standstill_step
+from agents.standstill import PUSH, YIELD, StandstillState, coin, standstill_step
 
 DT = 0.02
 EPS_D, THRESHOLD = 0.3, 0.99
@@ -69,7 +69,8 @@ def test_standing_still_draws_a_coin_yield_or_push():
 
 def test_the_policy_is_the_rules_it_wraps_step_for_step():
     """The same k_cir and states as the rules composed by hand: the standstill rule
-    first, then the hold rule, which neither keeps nor starts a hold while pushing."""
+    first, then the hold rule, which neither keeps nor starts a hold while pushing and
+    ends none while yielding."""
     rng = np.random.default_rng(3)
     policy = Policy(seed=11)
     state, still = PolicyState(), StandstillState()
@@ -92,12 +93,12 @@ def test_the_policy_is_the_rules_it_wraps_step_for_step():
             still_distance=cfg.still_distance, still_time=cfg.still_time,
             yield_time=cfg.yield_time, goal_tolerance=cfg.still_goal_tolerance,
         )  # fmt: skip
-        pushing = still.mode == PUSH
+        pushing, yielding = still.mode == PUSH, still.mode == YIELD
         state, k_cir = policy_step(
             state._replace(hold=False) if pushing else state, k_cir_free=k,
             goal_distance=d, unom=unom, grad=grad, dt=DT, hold_release=EPS_D,
             hold_threshold=THRESHOLD, goal_in_view=view, way_ahead_clear=clear,
-            config=cfg, may_hold=not pushing,
+            config=cfg, may_hold=not pushing, may_release=not yielding,
         )  # fmt: skip
         if still.mode:
             state, k_cir = yield_or_push(
@@ -219,3 +220,38 @@ def test_a_push_ends_a_running_hold_with_the_push_event_only():
             break
     assert policy.standstill.mode == PUSH
     assert (out.mode, out.event) == ("push", "push") and not policy.state.hold
+
+
+def _yielding() -> Policy:
+    """A policy that stood still (no hold) until its first coin said yield."""
+    seed = next(s for s in range(100) if coin(s, 1))  # heads: yield
+    policy = Policy(seed=seed)
+    for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
+        if _step(policy, k=0.2).event == "yield":
+            break
+    assert policy.standstill.mode == YIELD and policy.mode == "yield" and policy.state.hold
+    return policy
+
+
+def test_while_yielding_the_hold_lasts_and_keeps_where_it_began():
+    """Yield = hold for yield_time s: no release rule ends the yield's hold, so no event
+    and d0 where the yield began, however the way ahead, the goal and k_cir_free look.
+    Before, a clear way ahead (d <= d0) released it every step and yield_or_push started
+    another at once with d0 = d: a ``clear`` event every 20 ms (swap4, Robotarium noise)."""
+    policy = _yielding()
+    d0, sign = policy.state.d0, policy.state.sign
+    steps = 0
+    while policy.standstill.mode == YIELD:
+        d = 2.0 - 0.001 * steps  # creeping towards the goal, under eps_d
+        view = steps % 7 == 6
+        k = 0.2 if steps % 2 else 0.995
+        # it moves (0.1 m/s), so no new coin comes when the yield is over
+        out = _step(policy, k=k, d=d, at=(0.002 * steps, 0.0), clear=True, view=view)
+        if policy.standstill.mode != YIELD:
+            break
+        assert (out.mode, out.event, out.k_cir, out.sign) == ("yield", "", 1.0, sign), out
+        assert policy.state.hold and policy.state.d0 == d0
+        steps += 1
+    assert steps >= int(DEFAULT_CONFIG.yield_time / DT) - 2
+    # the yield over, the rules apply to its hold again: the way ahead clear, d <= d0
+    assert (out.mode, out.event) == (FREE, "clear") and not policy.state.hold
