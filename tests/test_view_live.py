@@ -37,6 +37,20 @@ def _wait_for(predicate, timeout: float = 5.0) -> bool:
     return bool(predicate())
 
 
+def _sent_until_received(send, got: list, timeout: float = 30.0) -> int:
+    """Call ``send`` until ``got`` fills (the subscriber's declaration may not have reached
+    the sender yet: the viewer's own subscription matches every key, so its matching status
+    cannot tell); return how many were sent."""
+    deadline = time.monotonic() + timeout
+    sent = 0
+    while time.monotonic() < deadline:
+        send()
+        sent += 1
+        if _wait_for(lambda: bool(got), timeout=0.5):
+            return sent
+    raise AssertionError(f"nothing received after {sent} sends in {timeout} s")
+
+
 @pytest.fixture(scope="module")  # one router for the file: opening one takes ~0.5 s
 def router() -> Iterator[str]:
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
@@ -94,9 +108,7 @@ def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):
             keys.robot_key(PREFIX, "r3", "goal"),
             lambda s: got.append(decode(PointStamped, s.payload)),
         )
-        settle(viewer, keys.robot_key(PREFIX, "r3", "goal"))
-        live.publish_goal("r3", 1.25, -0.5)
-        assert _wait_for(lambda: bool(got))
+        assert _sent_until_received(lambda: live.publish_goal("r3", 1.25, -0.5), got) >= 1
     assert (got[0].point.x, got[0].point.y) == (1.25, -0.5)
     assert got[0].header.frame_id == "world"
 
@@ -118,7 +130,6 @@ def test_on_the_ros2_wire_the_viewer_shows_poses_and_sends_goals_on_rmw_zenoh_ke
         )
         pub = wire.open(world, "zencbf_world").publisher("r0", "pose")
         settle(world, wire.robot_key("r0", "pose"))
-        settle(viewer, wire.robot_key("r3", "goal"))
         for i in range(50):
             pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
 
@@ -127,7 +138,7 @@ def test_on_the_ros2_wire_the_viewer_shows_poses_and_sends_goals_on_rmw_zenoh_ke
             return bool(snap.robots) and snap.robots[0].x == pytest.approx(0.49)
 
         assert _wait_for(newest)
-        live.publish_goal("r3", 1.25, -0.5)
-        assert _wait_for(lambda: bool(got))
+        sent = _sent_until_received(lambda: live.publish_goal("r3", 1.25, -0.5), got)
     assert (got[0][0].point.x, got[0][0].point.y) == (1.25, -0.5)
-    assert decode_attachment(got[0][1]).seq == 1
+    seqs = [decode_attachment(a).seq for _msg, a in got]
+    assert seqs == sorted(set(seqs)) and 1 <= seqs[0] and seqs[-1] <= sent  # rmw_zenoh's: from 1
