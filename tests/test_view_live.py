@@ -2,39 +2,20 @@
 
 from __future__ import annotations
 
-import socket
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
 
 import pytest
-import zenoh
-from test_record_support import settle
+from test_record_support import client, running_router, settle, wait_for
 
 from schemas import keys
 from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from schemas.helpers import header, pose_msg
 from schemas.messages import PointStamped, WorldEvent
-from schemas.session import make_config
 from tools.viewer.live_source import LiveSource
 
 PREFIX = "viewtest"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _wait_for(predicate, timeout: float = 5.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return bool(predicate())
 
 
 def _sent_until_received(send, got: list, timeout: float = 30.0) -> int:
@@ -46,22 +27,15 @@ def _sent_until_received(send, got: list, timeout: float = 30.0) -> int:
     while time.monotonic() < deadline:
         send()
         sent += 1
-        if _wait_for(lambda: bool(got), timeout=0.5):
+        if wait_for(lambda: bool(got), timeout=0.5):
             return sent
     raise AssertionError(f"nothing received after {sent} sends in {timeout} s")
 
 
 @pytest.fixture(scope="module")  # one router for the file: opening one takes ~0.5 s
 def router() -> Iterator[str]:
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
-    with zenoh.open(make_config(mode="router", listen=[endpoint])):
+    with running_router() as endpoint:
         yield endpoint
-
-
-@contextmanager
-def client(endpoint: str) -> Iterator[zenoh.Session]:
-    with zenoh.open(make_config(connect=[endpoint])) as session:
-        yield session
 
 
 def test_the_live_state_keeps_the_newest_pose_of_each_robot(router):
@@ -75,7 +49,7 @@ def test_the_live_state_keeps_the_newest_pose_of_each_robot(router):
             snap = live.state.snapshot(live.state.latest_time())
             return bool(snap.robots) and snap.robots[0].x == pytest.approx(0.49)
 
-        assert _wait_for(newest)
+        assert wait_for(newest)
 
 
 def test_only_the_latest_sample_of_a_frequent_key_is_decoded(router):
@@ -87,7 +61,7 @@ def test_only_the_latest_sample_of_a_frequent_key_is_decoded(router):
             pub = SeqPublisher(world, keys.robot_key(PREFIX, "r0", "pose"))
             for i in range(50):
                 pub.put(pose_msg(0.02 * i, "world", 0.01 * i, 0.0, 0.0))
-            assert _wait_for(lambda: live.received == 50)
+            assert wait_for(lambda: live.received == 50)
             assert live.drain() == 1
             assert live.state.robots["r0"].pose.at(10.0)[1] == pytest.approx(0.49)
 
@@ -98,7 +72,7 @@ def test_every_world_event_is_kept(router):
         pub = SeqPublisher(world, keys.world_key(PREFIX, "events"))
         for i in range(5):
             pub.put(WorldEvent(header=header(0.1 * i, "world"), seq=i, kind="contact_start"))
-        assert _wait_for(lambda: len(live.state.events) == 5)
+        assert wait_for(lambda: len(live.state.events) == 5)
 
 
 def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):
@@ -137,8 +111,9 @@ def test_on_the_ros2_wire_the_viewer_shows_poses_and_sends_goals_on_rmw_zenoh_ke
             snap = live.state.snapshot(live.state.latest_time())
             return bool(snap.robots) and snap.robots[0].x == pytest.approx(0.49)
 
-        assert _wait_for(newest)
+        assert wait_for(newest)
         sent = _sent_until_received(lambda: live.publish_goal("r3", 1.25, -0.5), got)
     assert (got[0][0].point.x, got[0][0].point.y) == (1.25, -0.5)
     seqs = [decode_attachment(a).seq for _msg, a in got]
-    assert seqs == sorted(set(seqs)) and 1 <= seqs[0] and seqs[-1] <= sent  # rmw_zenoh's: from 1
+    # rmw_zenoh's numbering from 1, one per send: the sends that arrived, consecutive
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs))) and 1 <= seqs[0] <= seqs[-1] <= sent
