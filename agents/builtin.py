@@ -107,6 +107,7 @@ class FilterController:
             status=rec.status,
             reason=rec.reason,
             mode=rec.mode,
+            sense=rec.sense,
             event=rec.event,
         )
 

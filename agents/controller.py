@@ -136,7 +136,10 @@ class Command:
             ``"controller_timeout"`` and ``"controller_nonfinite"`` are the agent's own.
         reason: why the step fell back, empty when normal.
         mode: the controller's mode after the step, e.g. ``ce-cbf``'s ``"hold"``
-            (:mod:`agents.policy`); empty when it has none. Not yet on the wire.
+            (:mod:`agents.policy`); empty when it has none. The viewer colours robots by
+            it; the log counts its switches.
+        sense: the circulation sense in use: +1 (theta_cir = +pi/2), -1 (-pi/2); 0 when
+            not reported (anything else is recorded as 0).
         event: what changed the mode in this step (e.g. ``"stall+hold"``), else empty.
     """
 
@@ -153,6 +156,7 @@ class Command:
     status: str = "ok"
     reason: str = ""
     mode: str = ""
+    sense: int = 0
     event: str = ""
 
     def is_finite(self) -> bool:
@@ -177,6 +181,21 @@ def pair(xy: Any) -> np.ndarray:
         return np.asarray(xy, dtype=np.float64).reshape(2)
     except (TypeError, ValueError):
         return np.full(2, np.nan)
+
+
+def label(text: Any) -> str:
+    """A diagnostic word (``mode``, ``event``) as a string: empty when absent (None), NUL
+    characters dropped (a CDR string cannot hold them)."""
+    return "" if text is None else str(text).replace("\0", "")
+
+
+def sense(x: Any) -> int:
+    """A circulation sense as recorded: +1 or -1 when ``x`` is one of them, else 0 (not
+    reported)."""
+    try:
+        return int(x) if x in (1, -1) else 0
+    except (TypeError, ValueError):
+        return 0
 
 
 @runtime_checkable

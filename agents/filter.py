@@ -91,6 +91,9 @@ class StepRecord:
     ``solve_time_us`` is the wall time of the whole step. ``mode`` and ``event``: the
     ce-cbf policy's mode after the step and what changed it (:mod:`agents.policy`;
     empty for the variants without the policy, and ``event`` on steps it did not run).
+    ``sense``: the circulation sense in use, +1 (theta_cir = +pi/2) or -1 (-pi/2): the
+    policy's for ce-cbf, the fixed one for the other circulating variants; 0 for
+    ``cbf-qp`` (no circulation).
     """
 
     variant: str
@@ -116,6 +119,7 @@ class StepRecord:
     solve_time_us: float = 0.0
     mode: str = ""
     event: str = ""
+    sense: int = 0
 
 
 class _Steepest:
@@ -231,6 +235,9 @@ class SafetyFilter:
         rec = self._step(ranges, pose, goal, scan_pose)
         if self.spec.policy:
             rec.mode, rec.event = self.policy.mode, self._event
+            rec.sense = self.policy.state.sign
+        elif self.spec.circulation:
+            rec.sense = 1 if self.spec.theta_cir > 0.0 else -1
         rec.solve_time_us = (time.perf_counter_ns() - t0) * 1e-3
         return (rec.v, rec.omega), rec
 

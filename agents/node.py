@@ -49,9 +49,11 @@ from agents.controller import (
     Controller,
     ControllerError,
     Observation,
+    label,
     pair,
     ray_angles,
     real,
+    sense,
 )
 from agents.guard import fault_command, guarded_step
 from agents.standstill import robot_seed
@@ -113,6 +115,9 @@ def filter_record_msg(
         status=str(cmd.status),
         reason=str(cmd.reason),
         solve_time_us=float(solve_time_us),
+        mode=label(cmd.mode),
+        sense=sense(cmd.sense),
+        event=label(cmd.event),
     )
 
 

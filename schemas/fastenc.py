@@ -105,6 +105,7 @@ _STAMP_COUNT = struct.Struct("<4siII")  # CDR header, stamp, frame_id count
 _U32_U32 = struct.Struct("<II")
 _U32 = struct.Struct("<I")
 _F64 = struct.Struct("<d")
+_I8 = struct.Struct("<b")
 # h, grad_h[2], k_cir, k_sts, hold (+7 pad), u_nom[2], u[2], v, omega, n_points, points count
 _RECORD_MIDDLE = struct.Struct("<5d?7x6dII")
 _PAD = bytes(8)
@@ -114,9 +115,10 @@ class FilterRecordEncoder:
     """``FilterRecord`` bytes, the same as :func:`schemas.codec.encode` of the message.
 
     For the records an agent writes every step: the strings (robot, variant, status,
-    reason) repeat, so their encoded forms are kept. Checks less than the generic encoder
-    (the agent builds its records itself): a string with a NUL or ``points`` of the wrong
-    shape raise ``ValueError``; other wrong types raise what ``struct`` raises.
+    reason, mode, event) repeat, so their encoded forms are kept. Checks less than the
+    generic encoder (the agent builds its records itself): a string with a NUL or
+    ``points`` of the wrong shape raise ``ValueError``; other wrong types raise what
+    ``struct`` raises (a ``sense`` outside int8 included).
     """
 
     def __init__(self) -> None:
@@ -151,6 +153,11 @@ class FilterRecordEncoder:
         pad4 = -(pos - 4) & 3
         pos += pad4 + 4 + len(reason)
         pad5 = -(pos - 4) & 7
+        mode, event = self._string(m.mode), self._string(m.event)
+        # solve_time_us ends 8-aligned: mode's count needs no padding, sense (int8) none
+        # after mode's bytes, event's count is 4-aligned after sense
+        pos += pad5 + 8 + 4 + len(mode) + 1
+        pad6 = -(pos - 4) & 3
         return b"".join(
             (
                 _STAMP_COUNT.pack(CDR_LE_HEADER, stamp.sec, stamp.nanosec, len(frame)),
@@ -184,5 +191,11 @@ class FilterRecordEncoder:
                 reason,
                 _PAD[:pad5],
                 _F64.pack(m.solve_time_us),
+                _U32.pack(len(mode)),
+                mode,
+                _I8.pack(m.sense),
+                _PAD[:pad6],
+                _U32.pack(len(event)),
+                event,
             )
         )

@@ -235,7 +235,10 @@ class FilterRecord:
     robot name. ``grad_h``, ``u_nom``, ``u``: float64 arrays of shape (2,), world frame
     (``u_nom``, ``u`` in m/s). ``v`` m/s, ``omega`` rad/s. ``points``: float32 array of
     shape (2 * n_points,), x0, y0, x1, y1, ... in the world frame (m).
-    ``solve_time_us`` in microseconds.
+    ``solve_time_us`` in microseconds. ``mode``: the controller's mode after the step
+    (ce-cbf: free, hold, escape, yield, push), empty when it reports none; ``sense``: the
+    circulation sense in use, +1 (theta_cir = +pi/2), -1 (-pi/2) or 0 (not reported);
+    ``event``: what changed the mode in this step (e.g. ``"stall+hold"``), else empty.
     """
 
     header: Header = field(default_factory=Header)
@@ -255,6 +258,9 @@ class FilterRecord:
     status: str = ""
     reason: str = ""
     solve_time_us: float = 0.0
+    mode: str = ""
+    sense: int = 0
+    event: str = ""
 
 
 @message("zencbf_msgs/msg/WorldEvent")

@@ -22,6 +22,7 @@ FILTER, POSE = "zencbf_msgs/msg/FilterRecord", "geometry_msgs/msg/PoseStamped"
 _CDR_LE = b"\x00\x01"
 _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
+_I8 = struct.Struct("<b")
 _FILTER_SCALARS = struct.Struct("<5d")  # h, grad_h[2], k_cir, k_sts
 _TWO_VECTORS = struct.Struct("<4d")  # u_nom[2], u[2]
 
@@ -55,7 +56,8 @@ def _string(data: bytes, pos: int) -> tuple[str, int]:
 
 @dataclass(frozen=True)
 class FilterPeek:
-    """The bookkeeping fields of a ``zencbf_msgs/msg/FilterRecord`` (m/s for u, u_nom)."""
+    """The bookkeeping fields of a ``zencbf_msgs/msg/FilterRecord`` (m/s for u, u_nom;
+    ``sense`` +1, -1 or 0 = not reported, as sent)."""
 
     sec: int
     nanosec: int
@@ -65,6 +67,8 @@ class FilterPeek:
     u_nom: tuple[float, float]
     u: tuple[float, float]
     status: str = ""
+    mode: str = ""
+    sense: int = 0
 
     @property
     def stamp(self) -> float:
@@ -83,7 +87,8 @@ class FilterPeek:
 
 
 def peek_filter(data: bytes) -> FilterPeek:
-    """Stamp, variant, k_sts, hold, u_nom, u and status of a CDR ``FilterRecord``.
+    """Stamp, variant, k_sts, hold, u_nom, u, status, mode and sense of a CDR
+    ``FilterRecord`` (the ``event`` after them is not read).
 
     Raises:
         DecodeError: not little-endian CDR, or too short for these fields.
@@ -103,10 +108,15 @@ def peek_filter(data: bytes) -> FilterPeek:
         n0, n1, u0, u1 = _TWO_VECTORS.unpack_from(data, pos)
         pos += _TWO_VECTORS.size + 16 + 4  # v, omega, n_points
         (count,) = _U32.unpack_from(data, pos)  # points
-        status, _ = _string(data, pos + 4 + 4 * count)
+        status, pos = _string(data, pos + 4 + 4 * count)
+        _, pos = _string(data, pos)  # reason
+        mode, pos = _string(data, _aligned(pos, 8) + 8)  # after solve_time_us
+        (sense,) = _I8.unpack_from(data, pos)
     except (struct.error, IndexError, UnicodeDecodeError) as exc:
         raise DecodeError(FILTER, "", len(data), str(exc)) from None
-    return FilterPeek(sec, nsec, variant, k_sts, bool(hold), (n0, n1), (u0, u1), status)
+    return FilterPeek(
+        sec, nsec, variant, k_sts, bool(hold), (n0, n1), (u0, u1), status, mode, sense
+    )
 
 
 _POSE_FIELDS = struct.Struct("<7d")  # position x, y, z; orientation x, y, z, w

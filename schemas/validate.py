@@ -177,13 +177,17 @@ def filter_record(
     u: tuple[float, float],
     *,
     speed_max: float,
+    sense: int = 0,
 ) -> str | None:
     """The bookkeeping fields of a ``FilterRecord``: the robot's frame, no infinite number,
-    |u| and |u_nom| at most ``speed_max`` m/s. NaN is allowed: a controller records NaN
-    for what it does not report (:class:`agents.controller.Command`)."""
+    |u| and |u_nom| at most ``speed_max`` m/s, a circulation ``sense`` of +1, -1 or 0.
+    NaN is allowed: a controller records NaN for what it does not report
+    (:class:`agents.controller.Command`), and sense 0."""
     bad = frame(frame_id, robot)
     if bad is not None:
         return bad
+    if sense not in (-1, 0, 1):
+        return f"sense = {sense!r} is not +1 (+pi/2), -1 (-pi/2) or 0 (not reported)"
     values = (
         ("k_sts", k_sts),
         ("u_nom.x", u_nom[0]),

@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 import time
 
-from agents.node import AgentNode
+from agents.controller import Command
+from agents.node import AgentNode, filter_record_msg
 from schemas.codec import encode
 from schemas.helpers import pose_msg, scan_msg
 from schemas.messages import Time
@@ -119,3 +120,16 @@ def test_a_hanging_step_is_answered_with_zero_past_the_deadline(peer_session):
     assert stamps == [Time.from_sec(0.02 * k) for k in range(4)]
     assert wire.cmds[-1].twist.linear.x == 0.1
     assert node.faults["controller_timeout"] == 2
+
+
+def test_a_controller_without_modes_records_none_and_odd_ones_are_recorded_safely():
+    stamp = Time(1, 0)
+    plain = filter_record_msg("tb0", stamp, 0, "mine:Plain", Command(v=0.1, omega=0.0), 5.0)
+    assert (plain.mode, plain.sense, plain.event) == ("", 0, "")
+    odd = Command(v=0.1, omega=0.0, mode="ho\0ld", sense=7, event=None)  # type: ignore[arg-type]
+    rec = filter_record_msg("tb0", stamp, 1, "mine:Odd", odd, 5.0)
+    assert (rec.mode, rec.sense, rec.event) == ("hold", 0, "")
+    encode(rec)  # a NUL would not encode: it was dropped
+    ce = Command(v=0.1, omega=0.0, mode="escape", sense=-1, event="stall+hold")
+    rec = filter_record_msg("tb0", stamp, 2, "ce-cbf", ce, 5.0)
+    assert (rec.mode, rec.sense, rec.event) == ("escape", -1, "stall+hold")

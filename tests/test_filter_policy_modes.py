@@ -118,6 +118,34 @@ def test_the_filter_records_the_mode_and_only_ce_cbf_has_one():
         assert rec.mode == expect and rec.event == ""
 
 
+def test_the_recorded_sense_is_the_one_the_circulation_row_used():
+    """Sense +1: theta_cir = +pi/2, -1: -pi/2 (what goes into FilterRecord.sense); ce-cbf
+    takes it from u_nom (the goal left or right of a wall ahead), the published variants
+    fix it at +1, cbf-qp has no circulation (0)."""
+    from agents.circulation import circulation_direction
+
+    ranges = np.full(360, 0.5, dtype=np.float32)
+    ranges[350:] = ranges[:10] = 0.3  # a wall ahead
+    senses = {}
+    for variant in ("ce-cbf", "ce-cbf-paper", "circulation", "cbf-qp"):
+        for side in (0.6, -0.6):
+            f = SafetyFilter(FilterParams(variant=variant), rays=360, max_range=0.5)
+            rec = f.step_si(ranges, (0.0, 0.0, 0.0), (2.0, side))
+            senses[variant, side] = rec.sense
+            if rec.sense:
+                used = circulation_direction(*rec.grad_h, rec.sense * math.pi / 2.0)
+                np.testing.assert_allclose(rec.u_cir, used, atol=1e-12)
+            else:
+                assert not np.any(rec.u_cir)
+    assert senses == {
+        ("ce-cbf", 0.6): -1,
+        ("ce-cbf", -0.6): 1,
+        **{(v, s): 1 for v in ("ce-cbf-paper", "circulation") for s in (0.6, -0.6)},
+        ("cbf-qp", 0.6): 0,
+        ("cbf-qp", -0.6): 0,
+    }
+
+
 def test_the_policy_numbers_are_filter_parameters():
     from agents.direction import DEFAULT_CONFIG as DEFAULTS
 

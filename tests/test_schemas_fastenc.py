@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from schemas.codec import encode
+from schemas.codec import decode, encode
 from schemas.fastenc import FilterRecordEncoder, PoseEncoder, ScanEncoder
 from schemas.helpers import pose_msg, scan_msg
 from schemas.messages import FilterRecord, Header, Time
+from schemas.peek import peek_filter
 from schemas.strategies import TEXT, message_strategy
 
 STAMPS = st.floats(0.0, 2e9)
@@ -69,3 +70,22 @@ def test_filter_record_strings_kept_between_records_do_not_leak_into_others():
 def test_filter_record_with_a_nul_in_a_string_is_refused():
     with pytest.raises(ValueError, match="NUL"):
         FilterRecordEncoder().encode(FilterRecord(status="a\0b"))
+
+
+def test_the_mode_sense_and_event_survive_both_encoders_the_decoder_and_the_peek():
+    msg = FilterRecord(
+        header=Header(Time(3, 20_000_000), "tb0"),
+        variant="ce-cbf",
+        status="solved",
+        reason="",
+        mode="escape",
+        sense=-1,
+        event="stall+hold",
+    )
+    for data in (encode(msg), FilterRecordEncoder().encode(msg)):
+        back = decode(FilterRecord, data)
+        assert (back.mode, back.sense, back.event) == ("escape", -1, "stall+hold")
+        assert (peek_filter(data).mode, peek_filter(data).sense) == ("escape", -1)
+    quiet = FilterRecord(header=Header(Time(3, 0), "tb0"))  # a controller without modes
+    back = decode(FilterRecord, FilterRecordEncoder().encode(quiet))
+    assert (back.mode, back.sense, back.event) == ("", 0, "")

@@ -28,6 +28,7 @@ def test_filter_peek_equals_the_full_decode(msg):
     assert (peek.sec, peek.nanosec) == (full.header.stamp.sec, full.header.stamp.nanosec)
     assert peek.variant == full.variant and peek.hold == full.hold
     assert peek.status == full.status
+    assert (peek.mode, peek.sense) == (full.mode, full.sense)
     for a, b in [
         (peek.k_sts, full.k_sts),
         *zip(peek.u, full.u, strict=True),

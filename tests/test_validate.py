@@ -128,6 +128,13 @@ def test_a_filter_record_may_leave_out_what_its_controller_does_not_report():
     )
 
 
+def test_a_filter_records_circulation_sense_is_plus_or_minus_one_or_zero():
+    ok = dict(k_sts=0.1, u_nom=(0.2, 0.0), u=(0.1, 0.1), speed_max=10.0)
+    for sense in (-1, 0, 1):
+        assert validate.filter_record("tb0", "tb0", **ok, sense=sense) is None
+    assert "sense = 5" in validate.filter_record("tb0", "tb0", **ok, sense=5)
+
+
 def test_the_peeks_the_checks_read_match_the_message():
     data = encode(pose_msg(2.5, "world", 1.0, -2.0, 0.7))
     sec, nsec, (x, y, z, *q) = peek_pose_raw(data)

@@ -343,7 +343,7 @@ class WorldNode:
         else:
             t, fid = msg.stamp, peek_frame_id(item.payload)
             bad = validate.filter_record(
-                fid, robot, msg.k_sts, msg.u_nom, msg.u, speed_max=FILTER_SPEED_MAX
+                fid, robot, msg.k_sts, msg.u_nom, msg.u, speed_max=FILTER_SPEED_MAX, sense=msg.sense
             )
         return bad or validate.stamp(
             t, now, ahead=STAMP_AHEAD_S, behind=STAMP_BEHIND_S, what="the world's clock"

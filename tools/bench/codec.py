@@ -68,6 +68,9 @@ def sample_messages() -> dict[str, object]:
         status="solved",
         reason="",
         solve_time_us=85.0,
+        mode="hold",
+        sense=1,
+        event="",
     )
     return {"scan_360": scan, "filter_record_100": record}
 

@@ -108,6 +108,7 @@ def synthetic_run(
             record = FilterRecord(
                 header=header(t, name), seq=k, variant="ce-cbf", h=0.5, k_cir=k_cir,
                 hold=k_cir > 0.99, u_nom=u_nom, u=u, v=0.28, status="solved",
+                mode="hold" if k_cir > 0.99 else "free", sense=1,
             )  # fmt: skip
             yield robot_key(prefix, name, "filter"), codec.encode(record)
 

@@ -71,6 +71,8 @@ def synthetic_messages(n_robots: int, seconds: float, *, dt: float = 0.02) -> li
                 u=np.array([0.1, 0.05]),
                 u_nom=np.array([0.1, 0.0]),
                 status="solved",
+                mode=("free", "hold")[i % 2],
+                sense=1,
                 n_points=20,
                 points=(np.array([x, y]) + rng.normal(0, 0.3, (20, 2))).astype(np.float32).ravel(),
             )

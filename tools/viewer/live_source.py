@@ -42,7 +42,13 @@ def absurd_reason(robot: str, topic: str, msg: Any) -> str | None:
     if topic == "filter":
         u_nom, u = tuple(msg.u_nom), tuple(msg.u)
         return validate.filter_record(
-            msg.header.frame_id, robot, msg.k_sts, u_nom, u, speed_max=FILTER_SPEED_MAX
+            msg.header.frame_id,
+            robot,
+            msg.k_sts,
+            u_nom,
+            u,
+            speed_max=FILTER_SPEED_MAX,
+            sense=msg.sense,
         )
     return None
 

@@ -18,3 +18,6 @@ float32[] points           # the kept points, x0,y0,x1,y1,... world frame (m)
 string status              # solver status, e.g. "solved"
 string reason              # why the step fell back or held, empty when normal
 float64 solve_time_us      # wall time of the QP solve (microseconds)
+string mode                # the controller's mode after the step, e.g. "hold"; empty when it reports none
+int8 sense                 # circulation sense in use: +1 = theta_cir +pi/2, -1 = -pi/2, 0 = not reported
+string event               # what changed the mode in this step, e.g. "stall+hold"; empty when nothing did
