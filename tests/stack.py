@@ -190,6 +190,9 @@ def assert_report_matches(
             else:
                 assert a[key] == pytest.approx(b[key], rel=1e-3), (a["name"], key, a[key], b[key])
         for key, value in b["smoothness"].items():  # the report recomputes it from cmd_vel
+            if value is None:  # nothing counted (e.g. mode switches of a variant without modes)
+                assert a["smoothness"][key] is None, (a["name"], key)
+                continue
             assert a["smoothness"][key] == pytest.approx(value, rel=1e-9, abs=1e-9), (
                 a["name"],
                 key,

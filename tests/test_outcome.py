@@ -221,6 +221,29 @@ def test_hold_switches_are_counted_per_robot_minute_of_records():
     assert s["hold_switches_per_min"] == pytest.approx(19 / 2.0 * 60)
 
 
+def test_mode_switches_are_counted_as_hold_switches_are_and_unreported_modes_left_out():
+    """One rule for both (Smoothness.add_record): records before the goal, in stamp order;
+    a record without a mode neither switches nor counts towards the minutes."""
+    book = RobotBook()
+    modes = ["free"] * 10 + ["hold"] * 10 + [""] * 10 + ["hold"] * 10 + ["yield"] * 10
+    for k, mode in enumerate(modes):
+        book.add_record(
+            stamp=k * DT, variant="x", hold=mode == "hold", k_sts=0.0, speed=0.1,
+            nominal_speed=0.1, status="solved", period=DT, reached_at=45 * DT, mode=mode,
+        )  # fmt: skip
+    s = outcome.smoothness([book.smooth])
+    assert s["mode_switches"] == 2  # free -> hold, hold -> yield; the gap is no mode
+    assert s["mode_s"] == pytest.approx(35 * DT)  # 45 records before the goal, 10 without
+    assert s["mode_switches_per_min"] == pytest.approx(2 / (35 * DT) * 60)
+    assert s["hold_switches"] == 4  # on, off (the gap), on, off (the yield)
+    quiet = RobotBook()
+    quiet.add_record(
+        stamp=0.0, variant="x", hold=False, k_sts=0.0, speed=0.1, nominal_speed=0.1,
+        status="solved", period=DT, reached_at=None,
+    )  # fmt: skip
+    assert outcome.smoothness([quiet.smooth])["mode_switches_per_min"] is None
+
+
 def test_a_record_arriving_late_does_not_count_as_a_switch():
     book = RobotBook()
     for stamp, hold in ((0.0, False), (0.04, False), (0.02, True)):

@@ -34,6 +34,9 @@ def test_a_plugin_drives_every_robot_and_the_report_agrees(tmp_path, plugin_env)
     assert theirs["variant"] == NAME and ours["variant"] == NAME
     assert [r["variant"] for r in theirs["robots"]] == [NAME, NAME]
     assert theirs["controller_faults"] == 0 and theirs["contacts"] == 0
+    # it reports no mode: none is counted (not zero switches)
+    assert theirs["smoothness"]["mode_switches_per_min"] is None
+    assert ours["smoothness"]["mode_switches_per_min"] is None
 
 
 def test_a_plugin_parameter_it_does_not_take_is_refused_before_anything_starts(

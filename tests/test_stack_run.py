@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from tests.stack import run_summary, zencbf
@@ -124,3 +126,45 @@ def test_the_worlds_smoothness_figures_are_the_in_process_runners(tmp_path):
     assert s["smoothness"]["steps"] > 0 and s["smoothness"]["dv_per_s"] > 0
     for r in s["robots"]:
         assert r["smoothness"]["command_s"] == pytest.approx(r["t_reach"], abs=0.021)
+
+
+def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_path):
+    """The mode, circulation sense and transition event of every ce-cbf step travel in the
+    FilterRecord: the log of a lockstep stack run holds, step for step, what the same
+    controllers answer in process (swap4 yields, pushes and holds, in both senses)."""
+    from schemas.scenario import load_scenario
+    from tools.launch.local import run_local
+    from tools.log.runlog import load_run, record_switches
+    from world.outcome import smoothness
+
+    local: dict[tuple[str, float], tuple[str, int, str]] = {}
+
+    def keep(_tick, robot, obs, cmd) -> None:
+        local[(robot, round(obs.stamp, 9))] = (cmd.mode, cmd.sense, cmd.event)
+
+    scenario = load_scenario("swap4")
+    run_local(scenario, on_step=keep)
+    log = tmp_path / "run.mcap"
+    summary = tmp_path / "summary.json"
+    proc = zencbf(
+        "run", "swap4", "--quiet", "--record", str(log), "--runs-dir", str(tmp_path),
+        "--summary", str(summary),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    run = load_run(log)
+    recorded = {
+        (name, round(float(row[0]), 9)): (str(mode), int(row[7]), str(event))
+        for name, s in run.robots.items()
+        for row, mode, event in zip(s.filter, s.mode, s.event, strict=True)
+    }
+    assert local.items() <= recorded.items()
+    assert {m for m, _, _ in local.values()} >= {"free", "hold", "yield", "push"}
+    assert {s for _, s, _ in local.values()} == {1, -1}
+    # the log's own count of mode switches is the world's (one definition: world.outcome)
+    for r in json.loads(summary.read_text())["robots"]:
+        series = run.robots[r["name"]]
+        counted = record_switches(series, period=scenario.dt, reached_at=r["t_reach"])
+        assert counted.mode_switches == r["smoothness"]["mode_switches"] > 0, r["name"]
+        assert smoothness([counted])["mode_switches_per_min"] == pytest.approx(
+            r["smoothness"]["mode_switches_per_min"]
+        )

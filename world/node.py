@@ -314,6 +314,7 @@ class WorldNode:
                 status=msg.status,
                 period=self.scenario.dt,
                 reached_at=None if math.isnan(reached) else float(reached),
+                mode=msg.mode,
             )
             return None
         sec, nsec, v, w = msg

@@ -24,7 +24,12 @@ Per robot, from what crossed the wire (poses and filter records) and the physics
   every tick (a robot starts at rest; a tick without a command counts as zero, as the
   world sends zero), the mean ``|dv|`` and ``|d omega|`` between consecutive ticks
   (per step and per second) and the RMS jerk ``d^2 v / dt^2`` (m/s^3; angular:
-  rad/s^3); from the filter records, the ``hold`` switches per robot-minute.
+  rad/s^3); from the filter records, the **switches** per robot-minute of ``hold`` and
+  of ``mode`` (:meth:`Smoothness.add_record`): a switch is a counted record whose value
+  differs from the previous counted record's; a record counts when it answers an
+  observation before ``t_reach`` and is newer than the last one counted (one arriving
+  late is left out). Records without a mode (empty: the controller reports none) are
+  left out of the mode switches and of the minutes they are divided by.
 
 A run **succeeds** when every robot reached its goal and there was no contact.
 """
@@ -137,7 +142,26 @@ class Smoothness:
     record_s: float = 0.0  #: periods of the filter records counted, added up (s)
     hold_switches: int = 0  #: records whose hold differs from the one before
     hold: bool | None = None  #: the last record's hold (None before the first)
-    hold_t: float = -math.inf  #: its stamp (s)
+    record_t: float = -math.inf  #: the last counted record's stamp (s)
+    mode_s: float = 0.0  #: periods of the counted records that report a mode (s)
+    mode_switches: int = 0  #: records whose mode differs from the previous mode reported
+    mode: str = ""  #: the last mode reported ("" before the first)
+
+    def add_record(
+        self, *, stamp: float, hold: bool, mode: str, period: float, reached_at: float | None
+    ) -> None:
+        """Count one filter record's ``hold`` and ``mode`` (``""``: not reported) switches:
+        the record answers the observation at ``stamp`` (s) and stands for ``period`` s;
+        only records before ``reached_at`` (s) and newer than the last counted count."""
+        if (reached_at is not None and stamp >= reached_at) or stamp <= self.record_t:
+            return
+        self.hold_switches += self.hold is not None and bool(hold) != self.hold
+        self.hold, self.record_t = bool(hold), stamp
+        self.record_s += period
+        if mode:
+            self.mode_switches += bool(self.mode) and mode != self.mode
+            self.mode = mode
+            self.mode_s += period
 
     @classmethod
     def from_figures(cls, figures: Mapping[str, Any]) -> Smoothness:
@@ -157,6 +181,8 @@ class Smoothness:
             sum_ajerk2=total("angular_jerk_rms", 2),
             record_s=float(figures.get("record_s") or 0.0),
             hold_switches=int(figures.get("hold_switches") or 0),
+            mode_s=float(figures.get("mode_s") or 0.0),
+            mode_switches=int(figures.get("mode_switches") or 0),
         )
 
 
@@ -217,13 +243,14 @@ class RobotBook:
         status: str,
         period: float,
         reached_at: float | None,
+        mode: str = "",
     ) -> None:
         """One filter record answering the observation at ``stamp`` (s).
 
         ``speed``/``nominal_speed``: |u| and |u_nom| (m/s; NaN when the controller does
         not report them: the step is left out of the slowdown); ``period``: the control
         period (s) the step stands for; ``reached_at``: when the robot reached its goal
-        (s), None if not (yet).
+        (s), None if not (yet); ``mode``: the controller's mode ("" when it reports none).
         """
         self.variant = variant
         circulating = is_circulating(hold, k_sts)
@@ -236,11 +263,9 @@ class RobotBook:
             self.sum_u_nom += nominal_speed
         if status in FAULT_STATUSES:
             self.controller_faults += 1
-        s = self.smooth
-        if (reached_at is None or stamp < reached_at) and stamp > s.hold_t:
-            s.hold_switches += s.hold is not None and bool(hold) != s.hold
-            s.hold, s.hold_t = bool(hold), stamp
-            s.record_s += period
+        self.smooth.add_record(
+            stamp=stamp, hold=hold, mode=mode, period=period, reached_at=reached_at
+        )
 
     def watch(self, t: float, moved: float, reached_at: float | None) -> bool:
         """The stall check at tick time ``t`` (s); True when it newly stalled here."""
@@ -255,11 +280,14 @@ def smoothness(parts: Sequence[Smoothness]) -> dict[str, float | int | None]:
     (JSON-ready; None where nothing was counted).
 
     Keys: ``hold_switches_per_min`` (hold switches per robot-minute of filter records),
+    ``mode_switches_per_min`` (mode switches per robot-minute of records with a mode;
+    None when no record reported one),
     ``dv_per_step`` / ``domega_per_step`` (mean |dv| m/s, |d omega| rad/s between
     consecutive ticks), ``dv_per_s`` / ``domega_per_s`` (the same per second of driving:
     m/s^2, rad/s^2), ``jerk_rms`` (m/s^3), ``angular_jerk_rms`` (rad/s^3), and the
-    counts they come from: ``steps``, ``command_s`` (s), ``record_s`` (s) and
-    ``hold_switches``. Pool entries with ``smoothness([Smoothness.from_figures(e) ...])``.
+    counts they come from: ``steps``, ``command_s`` (s), ``record_s`` (s),
+    ``hold_switches``, ``mode_s`` (s) and ``mode_switches``. Pool entries with
+    ``smoothness([Smoothness.from_figures(e) ...])``.
 
     >>> smoothness([Smoothness()])["dv_per_s"] is None
     True
@@ -268,6 +296,8 @@ def smoothness(parts: Sequence[Smoothness]) -> dict[str, float | int | None]:
     secs = sum(p.seconds for p in parts)
     rec_s = sum(p.record_s for p in parts)
     switches = sum(p.hold_switches for p in parts)
+    mode_s = sum(p.mode_s for p in parts)
+    mode_switches = sum(p.mode_switches for p in parts)
     dv, dw = sum(p.sum_dv for p in parts), sum(p.sum_dw for p in parts)
 
     def ratio(a: float, b: float) -> float | None:
@@ -278,6 +308,7 @@ def smoothness(parts: Sequence[Smoothness]) -> dict[str, float | int | None]:
 
     return {
         "hold_switches_per_min": ratio(60.0 * switches, rec_s),
+        "mode_switches_per_min": ratio(60.0 * mode_switches, mode_s),
         "dv_per_step": ratio(dv, steps),
         "domega_per_step": ratio(dw, steps),
         "dv_per_s": ratio(dv, secs),
@@ -288,6 +319,8 @@ def smoothness(parts: Sequence[Smoothness]) -> dict[str, float | int | None]:
         "command_s": round(secs, 9),
         "record_s": round(rec_s, 9),
         "hold_switches": switches,
+        "mode_s": round(mode_s, 9),
+        "mode_switches": mode_switches,
     }
 
 

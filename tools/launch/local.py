@@ -29,7 +29,15 @@ from typing import Any
 import numpy as np
 
 from agents import registry
-from agents.controller import Command, Controller, Observation, pair, ray_angles, real
+from agents.controller import (
+    Command,
+    Controller,
+    Observation,
+    label,
+    pair,
+    ray_angles,
+    real,
+)
 from agents.guard import guarded_step
 from agents.node import POSE_HISTORY
 from agents.standstill import robot_seed
@@ -230,6 +238,7 @@ def _book(book: outcome.RobotBook, stamp: float, cmd: Command, dt: float, reache
         status=str(cmd.status),
         period=dt,
         reached_at=None if math.isnan(reached) else float(reached),
+        mode=label(cmd.mode),
     )
 
 

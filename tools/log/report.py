@@ -116,7 +116,9 @@ def _books(
     for n, s in run.robots.items():
         book = books[n]
         book.variant = s.variant
-        for t, _k_cir, hold, u, u_nom, k_sts, fault in s.filter:
+        for (t, _k_cir, hold, u, u_nom, k_sts, fault, _sense), mode in zip(
+            s.filter, s.mode, strict=True
+        ):
             if t >= end - 1e-9:
                 continue  # answers the final state, after the last step
             book.add_record(
@@ -129,6 +131,7 @@ def _books(
                 status=outcome.FAULT_STATUSES[0] if fault > 0.5 else "",
                 period=dt,
                 reached_at=t_reach[n],
+                mode=str(mode),
             )
     for n, s in run.robots.items():  # the commands the world applied at each tick
         sent = {round(float(t), 9): (float(v), float(w)) for t, v, w in s.cmd}

@@ -24,6 +24,7 @@ from schemas import codec
 from schemas.helpers import yaw_of
 from tools.log.mcap_read import LogReader
 from tools.log.recorder import METADATA_NAME, recorded_owner_topic, recorded_prefix
+from world import outcome
 from world.outcome import FAULT_STATUSES
 
 POSE = "geometry_msgs/msg/PoseStamped"
@@ -33,6 +34,8 @@ GOAL = "geometry_msgs/msg/PointStamped"
 MAP = "zencbf_msgs/msg/StaticMap"
 EVENT = "zencbf_msgs/msg/WorldEvent"
 CMD = "geometry_msgs/msg/TwistStamped"
+#: columns of :attr:`RobotSeries.filter`
+FILTER_COLUMNS = 8
 
 
 @dataclass
@@ -41,8 +44,11 @@ class RobotSeries:
 
     ``pose``: columns t, x, y, theta (m, rad), shape (n, 4). ``scan``: t and the closest
     return (m), shape (n, 2). ``filter``: t, k_cir, hold (0/1), |u|, |u_nom| (m/s), k_sts
-    (m/s), controller fault (0/1: status in :data:`world.outcome.FAULT_STATUSES`), shape
-    (n, 7). ``goal``: (x, y) in m or None (the last one); ``goals``: every
+    (m/s), controller fault (0/1: status in :data:`world.outcome.FAULT_STATUSES`),
+    circulation sense (+1, -1; 0 not reported), shape (n, 8). ``mode`` and ``event``: the
+    filter records' mode and transition event, string arrays of shape (n,) in the rows'
+    order (empty strings where the controller reports none; see :func:`record_switches`).
+    ``goal``: (x, y) in m or None (the last one); ``goals``: every
     goal message, columns t, x, y, shape (g, 3). ``cmd``: the commands (``cmd_vel``),
     columns t (the stamp of the pose they answer), v (m/s), omega (rad/s), shape (c, 3).
     ``variant``: the filter's variant.
@@ -51,7 +57,9 @@ class RobotSeries:
     name: str
     pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     scan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    filter: np.ndarray = field(default_factory=lambda: np.zeros((0, FILTER_COLUMNS)))
+    mode: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
+    event: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
     goal: tuple[float, float] | None = None
     goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     variant: str = ""
@@ -128,7 +136,8 @@ def _row(schema_name: str, t: float, msg: Any) -> tuple[str, list[float]] | None
     if schema_name == FILTER:
         u, u_nom = float(np.hypot(*msg.u[:2])), float(np.hypot(*msg.u_nom[:2]))
         fault = float(msg.status in FAULT_STATUSES)
-        return "filter", [t, msg.k_cir, float(msg.hold), u, u_nom, msg.k_sts, fault]
+        row = [t, msg.k_cir, float(msg.hold), u, u_nom, msg.k_sts, fault, float(msg.sense)]
+        return "filter", row
     if schema_name == CMD:
         return "cmd", [t, msg.twist.linear.x, msg.twist.angular.z]
     if schema_name == GOAL:
@@ -142,6 +151,7 @@ class _Reading:
     def __init__(self) -> None:
         self.rows: dict[str, dict[str, list[list[float]]]] = {}
         self.variants: dict[str, str] = {}
+        self.labels: dict[str, list[tuple[str, str]]] = {}  # robot -> (mode, event) per record
         self.static_map: Any = None
         self.events: list[Any] = []
         self.undecodable = 0
@@ -161,6 +171,7 @@ class _Reading:
             self.rows.setdefault(owner, {}).setdefault(name, []).append(row)
             if schema_name == FILTER:
                 self.variants[owner] = msg.variant
+                self.labels.setdefault(owner, []).append((msg.mode, msg.event))
 
     def robots(self) -> dict[str, RobotSeries]:
         """Every robot's series, sorted by time; the map's goals where none was sent."""
@@ -180,11 +191,15 @@ class _Reading:
             if name == "world":
                 continue
             r = self.rows.get(name, {})
+            filt, order = _sorted_order(r.get("filter", []), FILTER_COLUMNS)
+            labels = np.array(self.labels.get(name, []), dtype=object).reshape(-1, 2)[order]
             out[name] = RobotSeries(
                 name=name,
                 pose=_sorted(r.get("pose", []), 4),
                 scan=_sorted(r.get("scan", []), 2),
-                filter=_sorted(r.get("filter", []), 7),
+                filter=filt,
+                mode=labels[:, 0],
+                event=labels[:, 1],
                 goal=goals.get(name),
                 goals=_sorted(r.get("goals", []), 3),
                 variant=self.variants.get(name, ""),
@@ -234,8 +249,42 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
     )
 
 
-def _sorted(rows: list[list[float]], width: int) -> np.ndarray:
+def record_switches(
+    series: RobotSeries, *, period: float, reached_at: float | None = None
+) -> outcome.Smoothness:
+    """The hold and mode switches of one robot's filter records, counted as the world
+    counts them (:meth:`world.outcome.Smoothness.add_record`): records in stamp order,
+    each standing for ``period`` s (the scenario's ``dt``), those before ``reached_at``
+    (s). :func:`world.outcome.smoothness` of the result gives ``mode_switches_per_min``
+    and ``hold_switches_per_min``.
+
+    >>> s = RobotSeries("tb0", filter=np.array([[0.0, 0, 0, 0, 0, 0, 0, 1],
+    ...     [0.02, 0, 1, 0, 0, 0, 0, 1], [0.04, 0, 0, 0, 0, 0, 0, 1]]),
+    ...     mode=np.array(["free", "hold", "free"], dtype=object))
+    >>> record_switches(s, period=0.02).mode_switches
+    2
+    """
+    counted = outcome.Smoothness()
+    modes = series.mode if len(series.mode) == len(series.filter) else [""] * len(series.filter)
+    for row, mode in zip(series.filter, modes, strict=True):
+        counted.add_record(
+            stamp=float(row[0]),
+            hold=row[2] > 0.5,
+            mode=str(mode),
+            period=period,
+            reached_at=reached_at,
+        )
+    return counted
+
+
+def _sorted_order(rows: list[list[float]], width: int) -> tuple[np.ndarray, np.ndarray]:
+    """``rows`` as an array sorted by time (column 0, stable), and the order used."""
     if not rows:
-        return np.zeros((0, width))
+        return np.zeros((0, width)), np.zeros(0, dtype=int)
     a = np.asarray(rows, dtype=np.float64)
-    return a[np.argsort(a[:, 0], kind="stable")]
+    order = np.argsort(a[:, 0], kind="stable")
+    return a[order], order
+
+
+def _sorted(rows: list[list[float]], width: int) -> np.ndarray:
+    return _sorted_order(rows, width)[0]
