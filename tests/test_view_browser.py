@@ -1,7 +1,7 @@
 """The viewer page in headless Chromium, on a replayed swap4 log recorded for the test.
 
 Chromium renders viser's WebGL in software; the robot bodies are drawn unlit in their
-filter-state colour, so their pixels can be found in a screenshot.
+mode or filter-state colour, so their pixels can be found in a screenshot.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pytest
 
 from tools.viewer.browser import HeadlessPage, find_chromium
 from tools.viewer.model import UNKNOWN
-from tools.viewer.scene import STATE_COLORS
+from tools.viewer.scene import MODE_COLORS, STATE_COLORS
 
 pytestmark = [
     pytest.mark.stack,  # starts a viewer process and chromium
@@ -108,14 +108,14 @@ def viewer(log: Path, *args: str) -> Iterator[str]:
 
 
 def robot_mask(png: bytes) -> np.ndarray:
-    """(H, W) bool: pixels within TOLERANCE of a filter-state body colour."""
+    """(H, W) bool: pixels within TOLERANCE of a body colour (a mode's or a filter
+    state's: swap4's ce-cbf robots report modes)."""
     from PIL import Image
 
     rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
     mask = np.zeros(rgb.shape[:2], dtype=bool)
-    for state, color in STATE_COLORS.items():
-        if state == UNKNOWN:  # grey is also the grid's colour
-            continue
+    colors = [c for s, c in STATE_COLORS.items() if s != UNKNOWN]  # grey: also the grid's
+    for color in (*colors, *MODE_COLORS.values()):
         mask |= np.all(np.abs(rgb - np.array(color)) <= TOLERANCE, axis=2)
     return mask
 

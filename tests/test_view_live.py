@@ -12,8 +12,9 @@ from schemas import keys
 from schemas.bus import SeqPublisher
 from schemas.codec import decode
 from schemas.helpers import header, pose_msg
-from schemas.messages import PointStamped, WorldEvent
+from schemas.messages import FilterRecord, PointStamped, WorldEvent
 from tools.viewer.live_source import LiveSource
+from tools.viewer.scene import MODE_COLORS, body_color
 
 PREFIX = "viewtest"
 
@@ -73,6 +74,31 @@ def test_every_world_event_is_kept(router):
         for i in range(5):
             pub.put(WorldEvent(header=header(0.1 * i, "world"), seq=i, kind="contact_start"))
         assert wait_for(lambda: len(live.state.events) == 5)
+
+
+def test_live_the_robot_shows_the_mode_and_sense_of_its_newest_filter_record(router):
+    with client(router) as viewer, client(router) as agent, LiveSource(viewer, PREFIX) as live:
+        settle(agent, keys.robot_key(PREFIX, "r0", "filter"))
+        poses = SeqPublisher(agent, keys.robot_key(PREFIX, "r0", "pose"))
+        records = SeqPublisher(agent, keys.robot_key(PREFIX, "r0", "filter"))
+        modes = ("free", "hold", "escape")
+        for i in range(30):
+            poses.put(pose_msg(0.02 * i, "world", 0.0, 0.0, 0.0))
+            records.put(
+                FilterRecord(
+                    header=header(0.02 * i, "r0"), mode=modes[i // 10], sense=(-1) ** i
+                )
+            )
+
+        def newest_record() -> bool:  # the last one sent (only the latest is decoded)
+            tr = live.state.robots.get("r0")
+            span = None if tr is None else tr.filter.span
+            return span is not None and span[1] == pytest.approx(0.58)
+
+        assert wait_for(newest_record)
+        (r,) = live.state.snapshot(live.state.latest_time()).robots
+        assert r.mode == "escape"
+        assert r.sense == -1 and body_color(r) == MODE_COLORS["escape"]
 
 
 def test_a_goal_set_in_the_viewer_is_published_on_the_robots_goal_key(router):

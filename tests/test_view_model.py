@@ -1,4 +1,5 @@
-"""The viewer's model: filter states, scan geometry, time lookup, per-robot status."""
+"""The viewer's model: filter states, modes and their colours, scan geometry, time lookup,
+per-robot status."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from agents.policy import MODES
 from schemas.helpers import header, point_msg, pose_msg
 from schemas.messages import Clock, FilterRecord, LaserScan, Time, WorldEvent
 from tools.viewer.model import (
@@ -21,6 +23,8 @@ from tools.viewer.model import (
     natural_key,
     scan_points,
 )
+from tools.viewer.panel import legend_html
+from tools.viewer.scene import MODE_COLORS, STATE_COLORS, body_color
 from tools.viewer.series import Series, Stamped
 
 U = np.array([0.1, 0.0])
@@ -203,3 +207,43 @@ def test_the_clock_moves_the_latest_time_live():
     state = RunState()
     state.ingest("world", "clock", Clock(clock=Time.from_sec(7.25)))
     assert state.latest_time() == pytest.approx(7.25)
+
+
+# ---- the controller's mode (the body colour) -----------------------------------------
+
+
+def test_the_mode_shown_is_that_of_the_latest_record_and_colours_the_body():
+    state = RunState()
+    _moving_robot(state)
+    state.ingest("r0", "filter", _filter(1.0, mode="free", sense=1))
+    state.ingest("r0", "filter", _filter(2.0, mode="hold", sense=-1, hold=True))
+    state.ingest("r0", "filter", _filter(3.0, mode="escape", sense=1, hold=True))
+    views = [state.snapshot(t).robots[0] for t in (1.5, 2.5, 3.5)]
+    assert [(r.mode, r.sense) for r in views] == [("free", 1), ("hold", -1), ("escape", 1)]
+    assert [body_color(r) for r in views] == [MODE_COLORS[m] for m in ("free", "hold", "escape")]
+
+
+def test_a_robot_whose_controller_reports_no_mode_keeps_its_filter_state_colour():
+    state = RunState()
+    _moving_robot(state)
+    state.ingest("r0", "filter", _filter(1.0, hold=True))  # mode "", sense 0: not reported
+    (r,) = state.snapshot(1.5).robots
+    assert (r.mode, r.sense, r.state) == ("", 0, HOLDING)
+    assert body_color(r) == STATE_COLORS[HOLDING]
+
+
+def test_a_mode_the_palette_does_not_know_keeps_the_filter_state_colour():
+    state = RunState()
+    _moving_robot(state)
+    state.ingest("r0", "filter", _filter(1.0, mode="my_own_mode", k_sts=0.1))
+    (r,) = state.snapshot(1.5).robots
+    assert r.mode == "my_own_mode" and body_color(r) == STATE_COLORS[CIRCULATING]
+
+
+def test_every_ce_cbf_mode_has_its_own_colour_and_the_legend_names_it():
+    assert set(MODE_COLORS) == set(MODES)
+    colours = list(MODE_COLORS.values()) + list(STATE_COLORS.values())
+    assert len(set(colours)) == len(colours)
+    legend = legend_html()
+    for mode, colour in MODE_COLORS.items():
+        assert f"rgb{colour}" in legend and mode in legend

@@ -15,6 +15,11 @@ Filter states (the robot colours), decided per filter record by :func:`filter_st
 * ``CIRCULATING``: the circulation input is on (``k_sts > 0``);
 * ``HOLDING``: the circulation is held (``hold``);
 * ``UNKNOWN``: no filter record yet.
+
+The controller's **mode** (``FilterRecord.mode``, e.g. ce-cbf's free, hold, escape,
+yield, push; empty when it reports none) and circulation **sense** of the latest
+record go into :class:`RobotView` too; the scene colours a robot by its mode when it
+has one (:func:`tools.viewer.scene.body_color`), by its filter state otherwise.
 """
 
 from __future__ import annotations
@@ -43,7 +48,10 @@ TRAIL_S = 30.0
 #: at most this many points per trail
 TRAIL_POINTS = 150
 
-_FILTER_COLUMNS = ("k_cir", "k_sts", "hold", "h", "u", "u_nom", "state")
+#: the filter series' columns; ``mode`` is an index into :attr:`RunState.mode_names`
+#: (-1: no mode reported), ``sense`` +1, -1 or 0 (not reported)
+_FILTER_COLUMNS = ("k_cir", "k_sts", "hold", "h", "u", "u_nom", "state", "mode", "sense")
+_MODE_COLUMN = 1 + _FILTER_COLUMNS.index("mode")
 
 
 def filter_state(
@@ -94,7 +102,8 @@ class RobotTrack:
     """Everything known about one robot, as time series (see :class:`Series`).
 
     ``pose`` columns x, y, yaw; ``goal`` x, y; ``filter`` k_cir, k_sts, hold, h, |u|,
-    |u_nom|, state; ``closest`` the minimum range of each scan (m).
+    |u_nom|, state, mode (index into :attr:`RunState.mode_names`, -1 none), sense;
+    ``closest`` the minimum range of each scan (m).
     """
 
     name: str
@@ -127,6 +136,8 @@ class RobotView:
     h: float
     closest: float | None  # m
     u: float  # |u| m/s
+    mode: str = ""  # the controller's mode in the latest record ("" none reported)
+    sense: int = 0  # its circulation sense: +1, -1, 0 not reported
 
     @property
     def circulating(self) -> bool:
@@ -186,6 +197,9 @@ class RunState:
         self.finished = False
         self.keep_heavy = keep_heavy
         self.undecodable = 0
+        #: every mode name seen, in order of first appearance (the filter rows index it)
+        self.mode_names: list[str] = []
+        self._mode_index: dict[str, int] = {}
 
     # ---- input ----------------------------------------------------------------------
 
@@ -258,11 +272,23 @@ class RunState:
             )
             u = float(np.hypot(*np.asarray(msg.u, dtype=float)[:2]))
             un = float(np.hypot(*np.asarray(msg.u_nom, dtype=float)[:2]))
-            tr.filter.append(t, (msg.k_cir, msg.k_sts, float(msg.hold), msg.h, u, un, state))
+            mode = self._mode_code(msg.mode)
+            row = (msg.k_cir, msg.k_sts, float(msg.hold), msg.h, u, un, state, mode, msg.sense)
+            tr.filter.append(t, row)
             pts = np.asarray(msg.points, dtype=np.float32).reshape(-1, 2)
             tr.gp_points.append(t, pts)
             if self.keep_heavy is not None:
                 tr.gp_points.keep_last(self.keep_heavy)
+
+    def _mode_code(self, mode: str) -> int:
+        """The index of ``mode`` in :attr:`mode_names` (added on first sight); -1 for ""."""
+        if not mode:
+            return -1
+        code = self._mode_index.get(mode)
+        if code is None:
+            code = self._mode_index[mode] = len(self.mode_names)
+            self.mode_names.append(mode)
+        return code
 
     # ---- output ---------------------------------------------------------------------
 
@@ -313,6 +339,7 @@ class RunState:
             trail = trail[np.linspace(0, len(trail) - 1, TRAIL_POINTS).astype(int)]
         frow = tr.filter.at(t)
         state = UNKNOWN if frow is None else int(frow[7])
+        code = -1 if frow is None else int(frow[_MODE_COLUMN])
         crow = tr.closest.at(t)
         reached = lost = False
         for e in events:
@@ -343,6 +370,8 @@ class RunState:
             h=math.nan if frow is None else float(frow[4]),
             closest=None if crow is None else float(crow[1]),
             u=0.0 if frow is None else float(frow[5]),
+            mode=self.mode_names[code] if code >= 0 else "",
+            sense=0 if frow is None else int(frow[_MODE_COLUMN + 1]),
         )
 
     def _returns(self, tr: RobotTrack, t: float) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from tools.viewer.model import STATE_NAMES, Snapshot
-from tools.viewer.scene import STATE_COLORS
+from tools.viewer.scene import MODE_COLORS, STATE_COLORS
 
 SPEEDS: tuple[str, ...] = ("0.25", "0.5", "1", "2", "4", "8")
 PLOT_WINDOW_S = 20.0
@@ -34,13 +34,29 @@ class Controls:
     click_goal: bool = True
 
 
-def _legend_html() -> str:
-    chips = " ".join(
+def _chip(color: tuple[int, int, int], name: str) -> str:
+    return (
         f'<span style="display:inline-block;width:10px;height:10px;border-radius:5px;'
-        f'background:rgb{STATE_COLORS[s]};margin:0 3px 0 8px"></span>{STATE_NAMES[s]}'
-        for s in sorted(STATE_COLORS)
+        f'background:rgb{color};margin:0 3px 0 8px"></span>{name}'
     )
-    return f'<div style="font-size:0.8em">{chips}</div>'
+
+
+def legend_html() -> str:
+    """The colour key: the controller modes (a robot whose controller reports a mode
+    has its mode's colour), then the filter states (the others)."""
+    modes = " ".join(_chip(c, m) for m, c in MODE_COLORS.items())
+    states = " ".join(_chip(STATE_COLORS[s], STATE_NAMES[s]) for s in sorted(STATE_COLORS))
+    return (
+        f'<div style="font-size:0.8em">mode: {modes}</div>'
+        f'<div style="font-size:0.8em">no mode: {states}</div>'
+    )
+
+
+def _mode_cell(mode: str, sense: int) -> str:
+    """The panel's mode column: the mode and its circulation sense (+/-), or "-"."""
+    if not mode:
+        return "-"
+    return mode + {1: " +", -1: " -"}.get(sense, "")
 
 
 class Panel:
@@ -69,7 +85,7 @@ class Panel:
         gui.configure_theme(control_width="large")
         gui.add_markdown(f"**zencbf** · {title}")
         self.time_md = gui.add_markdown("sim time: -")
-        gui.add_html(_legend_html())
+        gui.add_html(legend_html())
         self.slider = None
         if replay_span is not None:
             t0, t1 = replay_span
@@ -171,10 +187,13 @@ class Panel:
             self.slider.value = float(min(max(round(t / 0.02) * 0.02, lo), hi))
 
     def show_status(self, snap: Snapshot) -> None:
-        """The per-robot table: status, speed, filter state, k_cir, closest return."""
-        rows = ["| robot | status | speed | filter |", "|:--|:--|--:|:--|"]
+        """The per-robot table: status, speed, filter state, controller mode."""
+        rows = ["| robot | status | speed | filter | mode |", "|:--|:--|--:|:--|:--|"]
         for r in snap.robots:
-            rows.append(f"| {r.name} | {r.status} | {r.speed:.2f} m/s | {STATE_NAMES[r.state]} |")
+            rows.append(
+                f"| {r.name} | {r.status} | {r.speed:.2f} m/s | {STATE_NAMES[r.state]} "
+                f"| {_mode_cell(r.mode, r.sense)} |"
+            )
         if len(snap.contacts):
             rows.append(f"\ncontacts so far: **{len(snap.contacts)}**")
         text = "\n".join(rows)

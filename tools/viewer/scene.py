@@ -5,9 +5,11 @@ arrays are replaced on each update, so the cost of an update does not grow with 
 number of nodes. The floor is the plane z = 0; things are drawn at small heights
 (``Z_*``) so that bodies lie over trails and trails over the heat map.
 
-Robot bodies are flat discs (unlit, exactly their state colour, see
-:data:`STATE_COLORS`); each robot's trail, goal and LiDAR returns are drawn in its own
-colour (:data:`ROBOT_COLORS`); contacts are dark red crosses where they happened.
+Robot bodies are flat discs (unlit, exactly their colour, :func:`body_color`): the
+colour of their controller's mode (:data:`MODE_COLORS`) when it reports one, else of
+their filter state (:data:`STATE_COLORS`); each robot's trail, goal and LiDAR returns
+are drawn in its own colour (:data:`ROBOT_COLORS`); contacts are dark red crosses where
+they happened.
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from agents import policy
 from tools.viewer.heatmap import HeatGrid, heat_image
-from tools.viewer.model import ACTIVE, CIRCULATING, FREE, HOLDING, UNKNOWN, Snapshot
+from tools.viewer.model import ACTIVE, CIRCULATING, FREE, HOLDING, UNKNOWN, RobotView, Snapshot
 
 #: body colour per filter state (RGB); the browser test looks for these pixels
 STATE_COLORS: dict[int, tuple[int, int, int]] = {
@@ -27,6 +30,16 @@ STATE_COLORS: dict[int, tuple[int, int, int]] = {
     CIRCULATING: (150, 60, 220),
     HOLDING: (225, 20, 130),
     UNKNOWN: (140, 140, 140),
+}
+#: body colour per controller mode (ce-cbf's, :data:`agents.policy.MODES`), RGB, none
+#: within the browser test's tolerance of a state colour; a mode not listed here (a
+#: plug-in's own) keeps the filter-state colour
+MODE_COLORS: dict[str, tuple[int, int, int]] = {
+    policy.FREE: (0, 158, 115),
+    policy.HOLD: (213, 94, 0),
+    policy.ESCAPE: (200, 170, 0),
+    policy.YIELDING: (86, 180, 233),
+    policy.PUSHING: (120, 60, 20),
 }
 #: per-robot colours (trail, goal, LiDAR returns), cycled
 ROBOT_COLORS: tuple[tuple[int, int, int], ...] = (
@@ -53,6 +66,12 @@ Z_HEAT, Z_TRAIL, Z_SCAN, Z_GOAL, Z_BODY, Z_HEADING, Z_CONTACT = (
     0.012,
     0.020,
 )
+
+
+def body_color(robot: RobotView) -> tuple[int, int, int]:
+    """The body colour of ``robot``: its mode's (:data:`MODE_COLORS`) when its latest
+    filter record reports a mode the palette has, else its filter state's."""
+    return MODE_COLORS.get(robot.mode) or STATE_COLORS[robot.state]
 
 
 def robot_color(index: int) -> tuple[int, int, int]:
@@ -334,7 +353,7 @@ class SceneView:
         ident = [np.array(robot_color(index.get(r.name, 0)), np.uint8) for r in robots]
         self._bodies.set(
             _z([(r.x, r.y) for r in robots], Z_BODY) if robots else None,
-            np.array([STATE_COLORS[r.state] for r in robots], np.uint8).reshape(-1, 3),
+            np.array([body_color(r) for r in robots], np.uint8).reshape(-1, 3),
         )
         xyt = np.array([(r.x, r.y, r.yaw) for r in robots], dtype=float).reshape(-1, 3)
         tips = xyt[:, :2] + self.radius * np.column_stack((np.cos(xyt[:, 2]), np.sin(xyt[:, 2])))
