@@ -54,6 +54,20 @@ def _string(data: bytes, pos: int) -> tuple[str, int]:
     return bytes(data[start : start + n - 1]).decode("utf-8"), start + n
 
 
+def _past_string(data: bytes, pos: int) -> int:
+    """The position past the CDR string whose length is at ``pos`` (aligned to 4 here),
+    without reading its text (only that it fits).
+
+    Raises:
+        struct.error: the string does not fit.
+    """
+    pos = _aligned(pos, 4)
+    (n,) = _U32.unpack_from(data, pos)
+    if n > len(data) - pos - 4:
+        raise struct.error(f"string of {n} bytes at byte {pos} does not fit")
+    return pos + 4 + n
+
+
 @dataclass(frozen=True)
 class FilterPeek:
     """The bookkeeping fields of a ``zencbf_msgs/msg/FilterRecord`` (m/s for u, u_nom;
@@ -88,7 +102,7 @@ class FilterPeek:
 
 def peek_filter(data: bytes) -> FilterPeek:
     """Stamp, variant, k_sts, hold, u_nom, u, status, mode and sense of a CDR
-    ``FilterRecord`` (the ``event`` after them is not read).
+    ``FilterRecord`` (``reason`` is skipped, the ``event`` after them not read).
 
     Raises:
         DecodeError: not little-endian CDR, or too short for these fields.
@@ -109,7 +123,7 @@ def peek_filter(data: bytes) -> FilterPeek:
         pos += _TWO_VECTORS.size + 16 + 4  # v, omega, n_points
         (count,) = _U32.unpack_from(data, pos)  # points
         status, pos = _string(data, pos + 4 + 4 * count)
-        _, pos = _string(data, pos)  # reason
+        pos = _past_string(data, pos)  # reason, not read
         mode, pos = _string(data, _aligned(pos, 8) + 8)  # after solve_time_us
         (sense,) = _I8.unpack_from(data, pos)
     except (struct.error, IndexError, UnicodeDecodeError) as exc:
