@@ -34,7 +34,11 @@ def test_load_run_collects_each_robots_series_in_time_order(log):
     assert sorted(run.robots) == ["tb0", "tb1"]
     tb1 = run.robots["tb1"]
     assert tb1.pose.shape == (STEPS, 4) and tb1.scan.shape == (STEPS, 2)
-    assert tb1.filter.shape == (STEPS, 7)
+    assert tb1.filter.shape == (STEPS, 8)
+    # each record's mode and event, in the rows' order (the synthetic run: hold <=> "hold")
+    assert tb1.mode.shape == tb1.event.shape == (STEPS,)
+    assert list(tb1.mode) == ["hold" if h else "free" for h in tb1.filter[:, 2]]
+    assert set(tb1.filter[:, 7]) == {1.0} and set(tb1.event) == {""}
     assert np.all(np.diff(tb1.pose[:, 0]) > 0)
     assert tb1.pose[0, 1:3] == pytest.approx([-1.2, 0.2])
     assert tb1.goal == pytest.approx((1.2, 0.2))
