@@ -1,38 +1,37 @@
-"""zencbf bench scale: one small run through the stack on each wire gives every figure."""
+"""zencbf bench scale: one small run through the stack on each wire gives every figure.
+
+Only counts and structure are asserted, never a speed: the figures themselves depend on
+what else the machine runs.
+"""
 
 from __future__ import annotations
-
-import os
 
 import pytest
 
 from tools.bench.scale import measure, table
 
-pytestmark = [
-    pytest.mark.stack,
-    # Known flaky (failed for both wires in one clean-clone CI run on an idle machine,
-    # passed in three others): the sampler's clock subscription, opened after the
-    # launcher starts the processes, races the run's first simulated seconds, so a short
-    # run can end before its second reading ("ended early") or read the agents' CPU as 0.
-    # Run on purpose with ZENCBF_BENCH_TESTS=1 until the sampler waits for its
-    # subscription before the world starts.
-    pytest.mark.skipif(
-        not os.environ.get("ZENCBF_BENCH_TESTS"),
-        reason="bench scale sampler races short runs (set ZENCBF_BENCH_TESTS=1 to run)",
-    ),
-]
+pytestmark = pytest.mark.stack
+
+DT = 0.02  # the swap scenario's tick (s)
 
 
 @pytest.mark.parametrize("wire", ["ros2", "bridge"])
 def test_measure_two_robots_gives_every_figure(wire: str) -> None:
     row = measure(2, 4.0, wire)
     assert "error" not in row, row
+    # The world waits for the sampler's clock subscription before tick 0 and runs to the
+    # end, so the readings are taken at the first clocks at or past 1 s and 3 s
+    # (simulated): nothing of the window is missed, however slowly the run goes.
+    t1, t2 = row["window_s"]
+    assert 1.0 - 1e-9 <= t1 < 1.0 + DT + 1e-9, row["window_s"]
+    assert 3.0 - 1e-9 <= t2 < 3.0 + DT + 1e-9, row["window_s"]
+    assert row["window_ticks"] == round((t2 - t1) / DT)
     assert row["realtime_factor"] > 0 and row["window_rtf"] > 0
     assert row["latency_p50_ms"] <= row["latency_p99_ms"]
     cpu = row["cpu_ms_per_robot_step"]
     assert set(cpu) == {"world", "router", "agents"}
-    # the world and the agents did work in the window (the router may use less than
-    # one clock tick of CPU time), and the split adds up
+    # the world and the agents did work in the window (~100 steps each; the router may
+    # use less than one clock tick of CPU time), and the split adds up
     assert cpu["world"] > 0 and cpu["agents"] > 0 and cpu["router"] >= 0, cpu
     assert abs(sum(cpu.values()) - row["cpu_ms_per_robot_step_total"]) < 1e-9
     assert row["switches_per_robot_step"]["agents"] > 0

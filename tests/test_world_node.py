@@ -98,3 +98,32 @@ def test_an_agent_lost_while_awaited_ends_the_wait_without_a_timeout(world):
     _await(world, stamp, feed, timeout=30.0)
     assert not world.book["tb1"].live
     assert all(world.book[n].timeouts == 0 for n in world.names)
+
+
+def test_await_clock_subscriber_holds_tick_0_until_the_clock_is_subscribed(peer_session, request):
+    from world.node import WorldOptions
+
+    opts = WorldOptions(await_clock_subscriber=True, wait_agents=60.0)
+    node = WorldNode(
+        load_scenario("headon2"), peer_session, prefix=f"wc{id(request)}", options=opts
+    )
+    for n in node.names:
+        node.book[n].live = node.book[n].matched = True
+    assert not node._clock_watched()
+    waiter = threading.Thread(target=node.wait_for_agents)
+    waiter.start()
+    waiter.join(timeout=0.3)
+    assert waiter.is_alive()  # every agent is ready, but nobody takes the clock yet
+    sub = peer_session.declare_subscriber(node.wire.world_key("clock"), lambda _s: None)
+    try:
+        waiter.join(timeout=60.0)
+        assert not waiter.is_alive()
+        assert node._clock_watched()
+    finally:
+        node.stop.set()
+        waiter.join()
+        sub.undeclare()
+
+
+def test_without_the_option_the_clock_needs_no_subscriber(world):
+    assert world._clock_watched()

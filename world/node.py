@@ -108,6 +108,7 @@ class WorldOptions:
     timeout: float | None = None
     wait_agents: float = 30.0
     await_recorder: bool = False
+    await_clock_subscriber: bool = False
     stop_at_goal: bool = True
     progress: Callable[[float, int, int], None] | None = None
     extra: dict = field(default_factory=dict)
@@ -424,12 +425,15 @@ class WorldNode:
 
     def wait_for_agents(self) -> None:
         """Before tick 0: wait until every robot's agent is ready, and the recorder when
-        ``await_recorder`` (or ``wait_agents`` s)."""
+        ``await_recorder``, and until its clock publisher has a subscriber when
+        ``await_clock_subscriber`` (or ``wait_agents`` s)."""
         deadline = time.monotonic() + self.opt.wait_agents
         last_static = -math.inf
         recorder = self.recorder_live if self.opt.await_recorder else None
         while not self.stop.is_set() and not (
-            all(self.ready(n) for n in self.names) and (recorder is None or recorder.is_set())
+            all(self.ready(n) for n in self.names)
+            and (recorder is None or recorder.is_set())
+            and self._clock_watched()
         ):
             now = time.monotonic()
             if now >= deadline:
@@ -438,6 +442,8 @@ class WorldNode:
                     print(f"world: starting without agents for {missing}", file=sys.stderr)
                 if recorder is not None and not recorder.is_set():
                     print("world: starting without the recorder", file=sys.stderr)
+                if not self._clock_watched():
+                    print("world: starting without a clock subscriber", file=sys.stderr)
                 return
             if now - last_static > 0.5:
                 self.publish_static()
@@ -448,6 +454,12 @@ class WorldNode:
                     self._handle(item, None)
         # Let the agents' subscriptions settle at the router before tick 0.
         self.publish_static()
+
+    def _clock_watched(self) -> bool:
+        """False only while ``await_clock_subscriber`` and no subscriber matches the
+        clock yet (Zenoh's matching status of the world's own clock publisher, so the
+        first tick's clock reaches it)."""
+        return not self.opt.await_clock_subscriber or self._pub[("world", "clock")].matched
 
     def ready(self, robot: str) -> bool:
         """The robot's agent is live and subscribed to its scan, pose and goal keys.
@@ -653,6 +665,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="before tick 0, wait (like --wait-agents) for a recorder of this prefix",
     )
     parser.add_argument(
+        "--await-clock-subscriber",
+        action="store_true",
+        help="before tick 0, wait (like --wait-agents) until something subscribes to the "
+        "world's clock, e.g. a monitor sampling the run from its first tick (bench scale)",
+    )
+    parser.add_argument(
         "--run-to-end",
         action="store_true",
         help="keep going for the whole duration even when every robot is at its goal",
@@ -677,6 +695,7 @@ def main(args: argparse.Namespace) -> int:
         timeout=args.timeout,
         wait_agents=args.wait_agents,
         await_recorder=args.await_recorder,
+        await_clock_subscriber=args.await_clock_subscriber,
         stop_at_goal=not args.run_to_end,
     )
     with zenoh.open(config_from_args(args)) as session:

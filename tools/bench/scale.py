@@ -99,16 +99,41 @@ def process_rss_mib(pid: int) -> float | None:
 
 class Sampler:
     """Reads every process's CPU time (and the agents' memory) when the world's clock
-    passes two simulated times, from a Zenoh subscription to the run's clock."""
+    passes two simulated times, from a Zenoh subscription to the run's clock.
+
+    The subscription lives in a thread of its own, in a ``with zenoh.open(...)`` session
+    closed by :meth:`close`. The world is started with ``--await-clock-subscriber``, so
+    it does not tick before that subscription matches its clock publisher: the sampler
+    sees every tick from the first.
+    """
+
+    #: wall seconds :meth:`on_start` waits for the subscription to be declared
+    START_TIMEOUT_S = 60.0
 
     def __init__(self, t1: float, t2: float) -> None:
         self.t1, self.t2 = t1, t2
         self.readings: list[dict[str, Any]] = []
         self._launcher: Any = None
-        self._session: Any = None
         self._lock = threading.Lock()
+        self._ready = threading.Event()
+        self._stop = threading.Event()
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
 
     def on_start(self, launcher: Any) -> None:
+        """The launcher's hook once every process is started: subscribe to the clock,
+        and return when the subscription is declared (RuntimeError if it failed)."""
+        self._launcher = launcher
+        self._thread = threading.Thread(target=self._run, name="scale-sampler", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(self.START_TIMEOUT_S) or self._error is not None:
+            self.close()
+            raise RuntimeError(
+                f"bench scale: the sampler could not subscribe to the run's clock "
+                f"({self._error or f'no session within {self.START_TIMEOUT_S:g} s'})"
+            )
+
+    def _run(self) -> None:
         import zenoh
 
         from schemas.codec import decode
@@ -118,11 +143,17 @@ class Sampler:
         def on_clock(sample: zenoh.Sample) -> None:
             self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
 
-        self._launcher = launcher
-        self._session = zenoh.open(launcher.monitor_config())
-        cfg = launcher.cfg
+        cfg = self._launcher.cfg
         wire = make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace)
-        self._session.declare_subscriber(wire.world_key("clock"), on_clock)
+        try:
+            with zenoh.open(self._launcher.monitor_config()) as session:
+                session.declare_subscriber(wire.world_key("clock"), on_clock)
+                self._ready.set()
+                self._stop.wait()
+        except Exception as exc:  # reported by on_start, or seen as missing readings
+            self._error = exc
+        finally:
+            self._ready.set()
 
     def _tick(self, t: float) -> None:
         with self._lock:
@@ -155,9 +186,11 @@ class Sampler:
         }
 
     def close(self) -> None:
-        if self._session is not None:
-            self._session.close()
-            self._session = None
+        """Close the subscription's session (its thread ends)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
+            self._thread = None
 
 
 def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]:
@@ -167,9 +200,12 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
     scenario = parse_scenario(text, source=f"swap --n {n}")
     sampler = Sampler(1.0, duration - 1.0)
     cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start, wire=wire)
-    cfg.extra_world_args = ["--run-to-end"]
+    # The world waits for the sampler's subscription before tick 0 and runs the whole duration.
+    cfg.extra_world_args = ["--run-to-end", "--await-clock-subscriber"]
     try:
         code, summary = run_scenario(cfg)
+    except RuntimeError as exc:  # the sampler could not subscribe
+        return {"robots": n, "error": str(exc)}
     finally:
         sampler.close()
     if summary is None or len(sampler.readings) < 2:
@@ -180,6 +216,8 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
     switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
     return {
         "robots": n,
+        "window_s": [a["t"], b["t"]],  # simulated times of the two readings
+        "window_ticks": round(ticks),
         "realtime_factor": summary["realtime_factor"],
         "window_rtf": (b["t"] - a["t"]) / (b["wall"] - a["wall"]),
         "latency_p50_ms": summary["scan_to_command"]["p50_ms"],
