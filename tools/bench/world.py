@@ -1,11 +1,15 @@
-"""Wall time of one full world step for N robots: physics, all LiDAR scans, bookkeeping.
+"""Time of one full world step for N robots: physics, all LiDAR scans, their encoding.
 
 The map is a square room with robots on a grid (0.6 m apart) and an obstacle at
 every grid corner (alternating small boxes and discs), so each robot has walls
 and discs within LiDAR range. Robots wander (v = 0.2 m/s, a slowly turning
-omega) and bump into things. Each timed step is ``Sim.step`` followed by
-``Sim.scans`` (``time.perf_counter_ns``); the first ``--warmup`` steps are not
-counted.
+omega) and bump into things. Each timed step is ``Sim.step``, then ``Sim.scans``, then
+encoding every robot's scan and pose into the bytes the world puts on the wire (the
+world's own encoders, :mod:`schemas.fastenc`); each phase's wall time
+(``time.perf_counter_ns``) and CPU time (``time.thread_time_ns``) are taken; the first
+``--warmup`` steps are not counted. The CPU time per robot-step is the figure to compare
+on a loaded machine: another job's preemption inflates the wall time, much less the CPU
+time.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -61,22 +66,52 @@ def bench_scenario(robots: int) -> Scenario:
 
 
 def time_steps(robots: int, *, steps: int, warmup: int) -> dict[str, np.ndarray]:
-    """Per-step wall times (ms): ``total`` = ``physics`` (Sim.step) + ``scans``."""
-    sim = Sim(bench_scenario(robots))
+    """Per-step times (ms), shape (steps,) each: wall ``total`` = ``physics`` (Sim.step)
+    + ``scans`` + ``encode``, and CPU ``cpu_physics``, ``cpu_scans``, ``cpu_encode``."""
+    from schemas.fastenc import PoseEncoder, ScanEncoder
+    from schemas.messages import Time
+
+    scenario = bench_scenario(robots)
+    sim = Sim(scenario)
+    lidar = scenario.lidar
+    scan_enc = [
+        ScanEncoder(
+            n,
+            angle_min=0.0,
+            angle_increment=2.0 * math.pi / lidar.rays,
+            range_min=0.0,
+            range_max=lidar.range,
+            scan_time=lidar.period,
+        )
+        for n in scenario.robot_names()
+    ]
+    pose_enc = PoseEncoder("world")
     phase = np.arange(robots, dtype=float)
-    total, physics, scans = [], [], []
+    names = ("physics", "scans", "encode")
+    wall: dict[str, list[float]] = {k: [] for k in names}
+    cpu: dict[str, list[float]] = {k: [] for k in names}
     for k in range(steps + warmup):
         cmd = np.column_stack([np.full(robots, 0.2), 1.5 * np.sin(0.01 * k + phase)])
-        t0 = time.perf_counter_ns()
+        w0, c0 = time.perf_counter_ns(), time.thread_time_ns()
         sim.step(cmd)
-        t1 = time.perf_counter_ns()
-        sim.scans()
-        t2 = time.perf_counter_ns()
+        w1, c1 = time.perf_counter_ns(), time.thread_time_ns()
+        scans = sim.scans()
+        w2, c2 = time.perf_counter_ns(), time.thread_time_ns()
+        stamp = Time.from_sec(sim.time)
+        for i, (x, y, th) in enumerate(sim.poses().tolist()):
+            scan_enc[i].encode(stamp, scans[i])
+            pose_enc.encode(stamp, x, y, th)
+        w3, c3 = time.perf_counter_ns(), time.thread_time_ns()
         if k >= warmup:
-            total.append((t2 - t0) * 1e-6)
-            physics.append((t1 - t0) * 1e-6)
-            scans.append((t2 - t1) * 1e-6)
-    return {"total": np.array(total), "physics": np.array(physics), "scans": np.array(scans)}
+            for key, (wa, wb, ca, cb) in zip(
+                names, ((w0, w1, c0, c1), (w1, w2, c1, c2), (w2, w3, c2, c3)), strict=True
+            ):
+                wall[key].append((wb - wa) * 1e-6)
+                cpu[key].append((cb - ca) * 1e-6)
+    out = {k: np.array(v) for k, v in wall.items()}
+    out["total"] = out["physics"] + out["scans"] + out["encode"]
+    out.update({f"cpu_{k}": np.array(v) for k, v in cpu.items()})
+    return out
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,6 +126,8 @@ def main(args: argparse.Namespace) -> int:
         print("bench world: --robots and --steps must be >= 1, --warmup >= 0")
         return 2
     t = time_steps(args.robots, steps=args.steps, warmup=args.warmup)
+    per_rs = 1e3 / args.robots  # ms per step -> us per robot-step
+    cpu = {k: float(np.mean(t[f"cpu_{k}"])) * per_rs for k in ("physics", "scans", "encode")}
     out = {
         "robots": args.robots,
         "steps": args.steps,
@@ -99,6 +136,9 @@ def main(args: argparse.Namespace) -> int:
         "mean_ms": float(np.mean(t["total"])),
         "physics_median_ms": float(np.median(t["physics"])),
         "scans_median_ms": float(np.median(t["scans"])),
+        "encode_median_ms": float(np.median(t["encode"])),
+        "cpu_us_per_robot_step": {**cpu, "total": sum(cpu.values())},
+        "load_average": os.getloadavg()[0],
     }
     if args.json:
         print(json.dumps(out))
@@ -106,6 +146,10 @@ def main(args: argparse.Namespace) -> int:
         print(
             f"world step, {args.robots} robots: median {out['median_ms']:.3f} ms, "
             f"p99 {out['p99_ms']:.3f} ms (physics+records {out['physics_median_ms']:.3f} ms, "
-            f"scans {out['scans_median_ms']:.3f} ms) over {args.steps} steps"
+            f"scans {out['scans_median_ms']:.3f} ms, encode {out['encode_median_ms']:.3f} ms) "
+            f"over {args.steps} steps\n"
+            f"CPU per robot-step (mean): {cpu['physics'] + cpu['scans'] + cpu['encode']:.1f} us "
+            f"(physics {cpu['physics']:.1f}, scans {cpu['scans']:.1f}, "
+            f"encode {cpu['encode']:.1f}); load average (1 min) {out['load_average']:.1f}"
         )
     return 0
