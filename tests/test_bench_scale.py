@@ -8,16 +8,19 @@ from __future__ import annotations
 
 import pytest
 
+from agents import registry
+from agents.controller import Observation
+from schemas.scenario import ScenarioError
 from tools.bench.scale import measure, table
 
-pytestmark = pytest.mark.stack
-
 DT = 0.02  # the swap scenario's tick (s)
+NULL = "tools.bench.null_controller:ZeroCommand"
 
 
-@pytest.mark.parametrize("wire", ["ros2", "bridge"])
-def test_measure_two_robots_gives_every_figure(wire: str) -> None:
-    row = measure(2, 4.0, wire)
+@pytest.mark.stack
+@pytest.mark.parametrize(("wire", "controller"), [("ros2", None), ("bridge", NULL)])
+def test_measure_two_robots_gives_every_figure(wire: str, controller: str | None) -> None:
+    row = measure(2, 4.0, wire, controller)
     assert "error" not in row, row
     # The world waits for the sampler's clock subscription before tick 0 and runs to the
     # end, so the readings are taken at the first clocks at or past 1 s and 3 s
@@ -38,3 +41,15 @@ def test_measure_two_robots_gives_every_figure(wire: str) -> None:
     assert row["rss_mib_per_agent"] > 10
     assert 0 < row["private_mib_per_agent"] <= row["rss_mib_per_agent"]
     assert f"| 2 | {row['window_rtf']:.2f}x" in table([row])
+
+
+def test_the_null_controller_answers_zero_through_the_registry() -> None:
+    ctl = registry.build(NULL, {})
+    ctl.reset(seed=0)
+    cmd = ctl.step(Observation.example())
+    assert (cmd.v, cmd.omega, cmd.status) == (0.0, 0.0, "null")
+
+
+def test_an_unknown_controller_is_refused_before_any_process_starts() -> None:
+    with pytest.raises(ScenarioError, match="no_such_module"):
+        measure(2, 4.0, controller="no_such_module:Nope")

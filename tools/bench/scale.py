@@ -1,5 +1,5 @@
-"""``zencbf bench scale [--robots 4,8,...] [--duration S] [--md F] [--png F]``: what each
-robot costs.
+"""``zencbf bench scale [--robots 4,8,...] [--duration S] [--controller NAME] [--md F]
+[--png F]``: what each robot costs.
 
 For each N, one N-robot circle swap through the real stack (router, world, N agent
 processes, no recorder; lockstep), and per N:
@@ -17,7 +17,9 @@ processes, no recorder; lockstep), and per N:
   and the part of it no other process shares (private pages, ``smaps_rollup``): the
   shared libraries' pages count in every agent's RSS but are in memory once.
 
-``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
+``--controller tools.bench.null_controller:ZeroCommand`` runs agents that do nothing but
+answer zero: what the stack costs with no filter at all. ``--md`` writes the table, with
+the command, machine and commit; ``--png`` plots it.
 Runs need the machine to themselves: another job beside them slows every figure.
 """
 
@@ -36,6 +38,7 @@ from typing import Any
 from schemas.scenario import ScenarioError, parse_scenario
 from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.bench.run import swap_radius
+from tools.launch.controllers import with_controllers
 from tools.launch.run import RunConfig, run_scenario
 from tools.launch.scenario_gen import swap_scenario_toml
 
@@ -193,11 +196,21 @@ class Sampler:
             self._thread = None
 
 
-def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]:
+def measure(
+    n: int, duration: float, wire: str = DEFAULT_WIRE, controller: str | None = None
+) -> dict[str, Any]:
     """One N-robot swap through the stack on ``wire`` ("ros2" or "bridge"); its figures
-    (see the module docstring)."""
+    (see the module docstring). ``controller``: every agent's controller, any name
+    ``zencbf run --variant`` takes (default the scenario's, ``ce-cbf``); e.g.
+    ``tools.bench.null_controller:ZeroCommand`` for the stack's cost without a filter.
+
+    Raises:
+        ScenarioError: ``controller`` cannot be found or built.
+    """
     text = swap_scenario_toml(n, swap_radius(n), name=f"swap{n}", duration=duration)
     scenario = parse_scenario(text, source=f"swap --n {n}")
+    if controller is not None:
+        scenario, _ = with_controllers(scenario, variant=controller)
     sampler = Sampler(1.0, duration - 1.0)
     cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start, wire=wire)
     # The world waits for the sampler's subscription before tick 0 and runs the whole duration.
@@ -302,6 +315,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wire", choices=WIRES, default=DEFAULT_WIRE, help=f"the wire (default {DEFAULT_WIRE})"
     )
+    parser.add_argument(
+        "--controller",
+        metavar="NAME",
+        help="every agent's controller, as `zencbf run --variant` (default ce-cbf); "
+        "tools.bench.null_controller:ZeroCommand measures the stack without a filter",
+    )
     parser.add_argument("--md", metavar="FILE", help="write the table (with machine and commit)")
     parser.add_argument("--png", metavar="FILE", help="write the plot")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -322,7 +341,7 @@ def main(args: argparse.Namespace) -> int:
     load0 = os.getloadavg()[0]
     for n in counts:
         try:
-            rows.append(measure(n, args.duration, args.wire))
+            rows.append(measure(n, args.duration, args.wire, args.controller))
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -334,9 +353,10 @@ def main(args: argparse.Namespace) -> int:
         print(text)
     if args.md:
         m = machine()
+        controller = f" --controller {args.controller}" if args.controller else ""
         head = (
             f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g} "
-            f"--wire {args.wire}` at "
+            f"--wire {args.wire}{controller}` at "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
             f"{m['cores']} cores, Python {m['python']}; load average (1 min) {load0:.1f} at "
             f"the start, {os.getloadavg()[0]:.1f} at the end, and after each N in the table\n\n"
