@@ -93,5 +93,6 @@ def test_bench_reports_the_statistics(capsys):
     assert out["steps"] == 1048
     assert 0 < out["median_us"] <= out["p99_us"]
     assert out["mean_us"] > 0
+    assert out["cpu_mean_us"] > 0 and out["cpu_mean_us_all_steps"] > 0
     assert out["qp_solver_counts"] == {"exact": 1048}
     assert set(out["median_us_by_solver"]) == {"exact"}

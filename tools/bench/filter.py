@@ -4,7 +4,10 @@ Replays the file open loop (as ``zencbf verify-steps`` does) and times every
 ``SafetyFilter.step`` (scan interpretation, thinning, GP fit and query,
 circulation, QP, unicycle map) with ``time.perf_counter_ns``; statistics are over
 the steps with obstacles in range (at least one return in the scan), pooled over
-robots and repeats. The first pass is a warm-up and is not counted.
+robots and repeats. The first pass is a warm-up and is not counted. Beside the wall
+times, the mean CPU time of a step (``time.thread_time_ns``; less inflated than wall
+time by other jobs on the machine), over those steps and over every step of the file
+(what a robot's filter costs per step of that run on average).
 """
 
 from __future__ import annotations
@@ -25,16 +28,25 @@ from tools.bench.verify_steps import StepFile, StepFileError, load_step_file
 
 
 def time_steps(
-    step_file: StepFile, *, variant: str = "ce-cbf-paper", qp_backend: str = "osqp", repeat: int = 3
+    step_file: StepFile,
+    *,
+    variant: str = "ce-cbf-paper",
+    qp_backend: str = "osqp",
+    repeat: int = 3,
+    cpu: dict[str, float] | None = None,
 ) -> tuple[np.ndarray, list[str]]:
     """Step times (us) of the steps with a return in range, and who answered each one's QP
-    (``StepRecord.qp_solver``: "osqp", "exact", "precheck")."""
+    (``StepRecord.qp_solver``: "osqp", "exact", "precheck"). ``cpu``, when given, gets
+    the mean CPU time of a step (us): ``in_range_mean_us`` over those steps and
+    ``all_steps_mean_us`` over every timed step."""
     params = FilterParams.from_mapping({"variant": variant}, base=step_file.params)
     a = step_file.arrays
     pos, theta, ranges = a["pos"], a["theta"], a["ranges"]
     has_return = (ranges < step_file.max_range).any(axis=-1)
     times: list[float] = []
     solvers: list[str] = []
+    cpu_in_range = cpu_all = 0
+    counted = 0
     for rep in range(repeat + 1):
         for r in range(step_file.robots):
             f = SafetyFilter(
@@ -44,12 +56,20 @@ def time_steps(
             for t in range(step_file.steps):
                 pose = (float(pos[t, r, 0]), float(pos[t, r, 1]), float(theta[t, r]))
                 scan = ranges[t, r]
-                t0 = time.perf_counter_ns()
+                c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
                 _, rec = f.step(scan, pose, goal)
                 dt = time.perf_counter_ns() - t0
+                dc = time.thread_time_ns() - c0
+                if rep:
+                    cpu_all += dc
+                    counted += 1
                 if rep and has_return[t, r]:
+                    cpu_in_range += dc
                     times.append(dt * 1e-3)
                     solvers.append(rec.qp_solver)
+    if cpu is not None:
+        cpu["in_range_mean_us"] = cpu_in_range * 1e-3 / max(1, len(times))
+        cpu["all_steps_mean_us"] = cpu_all * 1e-3 / max(1, counted)
     return np.asarray(times), solvers
 
 
@@ -70,8 +90,9 @@ def main(args: argparse.Namespace) -> int:
     except StepFileError as exc:
         print(f"bench filter: {exc}", file=sys.stderr)
         return 2
+    cpu: dict[str, float] = {}
     times, solvers = time_steps(
-        sf, variant=args.variant, qp_backend=args.qp_backend, repeat=args.repeat
+        sf, variant=args.variant, qp_backend=args.qp_backend, repeat=args.repeat, cpu=cpu
     )
     if len(times) == 0:
         print("bench filter: no step has an obstacle in range", file=sys.stderr)
@@ -87,6 +108,8 @@ def main(args: argparse.Namespace) -> int:
         "mean_us": float(times.mean()),
         "max_us": float(times.max()),
         "min_us": float(times.min()),
+        "cpu_mean_us": cpu["in_range_mean_us"],
+        "cpu_mean_us_all_steps": cpu["all_steps_mean_us"],
         "qp_solver_counts": dict(Counter(solvers)),
         # a step whose QP OSQP did not deliver pays for both solvers
         "median_us_by_solver": {
@@ -104,6 +127,10 @@ def main(args: argparse.Namespace) -> int:
         print(
             f"  median {out['median_us']:.1f} us  p99 {out['p99_us']:.1f} us  "
             f"mean {out['mean_us']:.1f} us  min {out['min_us']:.1f}  max {out['max_us']:.1f} us"
+        )
+        print(
+            f"  CPU mean {out['cpu_mean_us']:.1f} us over these steps, "
+            f"{out['cpu_mean_us_all_steps']:.1f} us over every step of the file"
         )
         print(f"  load average {out['load_avg_1min']:.2f} (other processes inflate the times)")
         counts = out["qp_solver_counts"]
