@@ -38,6 +38,9 @@ def test_measure_two_robots_gives_every_figure(wire: str, controller: str | None
     assert cpu["world"] > 0 and cpu["agents"] > 0 and cpu["router"] >= 0, cpu
     assert abs(sum(cpu.values()) - row["cpu_ms_per_robot_step_total"]) < 1e-9
     assert row["switches_per_robot_step"]["agents"] > 0
+    threads = row["agent_threads_ms_per_robot_step"]
+    assert any(name.startswith("rx-") for name in threads), threads  # Zenoh's receiving threads
+    assert sum(threads.values()) > 0
     assert row["rss_mib_per_agent"] > 10
     assert 0 < row["private_mib_per_agent"] <= row["rss_mib_per_agent"]
     assert f"| 2 | {row['window_rtf']:.2f}x" in table([row])

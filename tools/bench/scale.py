@@ -9,7 +9,11 @@ processes, no recorder; lockstep), and per N:
 * CPU seconds per robot-step, split into world, router and agents: each process's
   user + system time (``/proc/<pid>/stat``) between simulated times 1 s and
   ``duration - 1`` s, read when the world's clock passes them, divided by N x ticks;
-* context switches per robot-step, the same split (every thread's voluntary and
+* the agents' CPU per robot-step split by thread name (``--json`` only): Zenoh's
+  ``rx-`` threads (which also run the agent's input callbacks), ``tx-``, ``app-``,
+  ``net-``, and Python's own threads (the main thread and the controller's, named after
+  the interpreter: Python 3.11 does not name OS threads);
+* context switches per robot-step, split like the CPU time (every thread's voluntary and
   involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
   to sleep and wakes it;
 * the load average (1 min) after each run: the machine's other work slows every figure;
@@ -87,6 +91,26 @@ def process_switches(pid: int) -> int | None:
             if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
                 total += int(line.split()[1])
     return total
+
+
+def thread_cpu_s(pid: int) -> dict[str, float]:
+    """User + system CPU seconds of each of ``pid``'s live threads so far, summed by
+    thread name with its digits dropped (``rx-0`` and ``rx-1`` count as ``rx-``); empty
+    when the process is gone."""
+    out: dict[str, float] = {}
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return out
+    for tid in tasks:
+        try:
+            text = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
+        except OSError:
+            continue  # the thread ended meanwhile
+        name = text[text.index("(") + 1 : text.rindex(")")].rstrip("0123456789")
+        fields = text.rsplit(")", 1)[1].split()
+        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / _TICK
+    return out
 
 
 def process_rss_mib(pid: int) -> float | None:
@@ -169,6 +193,7 @@ class Sampler:
         cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
         switches: dict[str, int] = dict.fromkeys(cpu, 0)
         rss, private = [], []
+        threads: dict[str, float] = {}
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
             if role not in cpu:
@@ -178,6 +203,8 @@ class Sampler:
             switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
                 rss.append(process_rss_mib(child.proc.pid) or 0.0)
+                for name, used_s in thread_cpu_s(child.proc.pid).items():
+                    threads[name] = threads.get(name, 0.0) + used_s
                 private.append(process_private_mib(child.proc.pid) or 0.0)
         return {
             "t": t,
@@ -186,6 +213,7 @@ class Sampler:
             "switches": switches,
             "rss": rss,
             "private": private,
+            "agent_threads": threads,
         }
 
     def close(self) -> None:
@@ -227,6 +255,10 @@ def measure(
     ticks = (b["t"] - a["t"]) / scenario.dt
     per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
     switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
+    threads = {
+        name: (used - a["agent_threads"].get(name, 0.0)) / (n * ticks) * 1e3
+        for name, used in sorted(b["agent_threads"].items())
+    }
     return {
         "robots": n,
         "window_s": [a["t"], b["t"]],  # simulated times of the two readings
@@ -238,6 +270,9 @@ def measure(
         "cpu_ms_per_robot_step": per_step,
         "cpu_ms_per_robot_step_total": sum(per_step.values()),
         "switches_per_robot_step": switches,
+        # the agents' CPU ms per robot-step by thread name (a thread started in the
+        # window counts from its start)
+        "agent_threads_ms_per_robot_step": threads,
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
         "private_mib_per_agent": statistics.median(b["private"]) if b["private"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
