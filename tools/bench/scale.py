@@ -51,10 +51,13 @@ _TICK = os.sysconf("SC_CLK_TCK")
 
 
 def process_cpu_s(pid: int) -> float | None:
-    """User + system CPU seconds of ``pid`` so far, or None when it is gone."""
+    """User + system CPU seconds of ``pid`` so far, or None when it is gone (or a zombie,
+    whose threads' times are no longer counted)."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
+        return None
+    if fields[0] in ("Z", "X"):
         return None
     return (int(fields[11]) + int(fields[12])) / _TICK
 
@@ -194,11 +197,14 @@ class Sampler:
         switches: dict[str, int] = dict.fromkeys(cpu, 0)
         rss, private = [], []
         threads: dict[str, float] = {}
+        gone: list[str] = []  # processes that had ended (their CPU time is lost)
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
             if role not in cpu:
                 continue
             used = process_cpu_s(child.proc.pid)
+            if used is None:
+                gone.append(child.name)
             cpu[role] += used or 0.0
             switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
@@ -214,6 +220,7 @@ class Sampler:
             "rss": rss,
             "private": private,
             "agent_threads": threads,
+            "gone": gone,
         }
 
     def close(self) -> None:
@@ -252,6 +259,9 @@ def measure(
     if summary is None or len(sampler.readings) < 2:
         return {"robots": n, "error": f"the run failed (exit {code}) or ended early"}
     a, b = sampler.readings
+    gone = sorted(set(a["gone"]) | set(b["gone"]))
+    if gone:
+        return {"robots": n, "error": f"{', '.join(gone)} had ended at a reading"}
     ticks = (b["t"] - a["t"]) / scenario.dt
     per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
     switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
