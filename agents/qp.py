@@ -42,15 +42,49 @@ like the published implementation's solver (DAQP, primal tolerance 1e-6) does.
 
 from __future__ import annotations
 
+import importlib.machinery
+import importlib.util
 import math
-from types import SimpleNamespace
+import sys
+from pathlib import Path
+from types import ModuleType, SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
 
-# The compiled OSQP solver, used directly: the Python wrapper's per-call bookkeeping
-# costs more than the solve of this 3-variable problem.
-import osqp.ext_builtin as _osqp
+
+def _load_osqp_solver() -> ModuleType:
+    """The compiled OSQP solver (``osqp.ext_builtin``), loaded without the ``osqp``
+    package's ``__init__``.
+
+    The filter uses the extension directly: the Python wrapper's per-call bookkeeping
+    costs more than the solve of this 3-variable problem. The package's ``__init__``
+    imports that wrapper and, with it, jinja2 (for code generation): 3.1 MiB of RSS and
+    of private memory in every agent process. (scipy.sparse still comes: the extension's
+    ``CSC`` constructor imports it.) The module is registered under its own name, so a
+    later ``import osqp`` uses this same one (a pybind11 module must not be initialised
+    twice). Falls back to the ordinary import when the package is laid out differently.
+    """
+    name = "osqp.ext_builtin"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = None if "osqp" in sys.modules else importlib.util.find_spec("osqp")
+    for folder in (spec.submodule_search_locations or []) if spec else []:
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+            path = Path(folder) / f"ext_builtin{suffix}"
+            if path.is_file():
+                loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+                ext_spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+                module = importlib.util.module_from_spec(ext_spec)
+                loader.exec_module(module)
+                sys.modules[name] = module
+                return module
+    import osqp.ext_builtin
+
+    return osqp.ext_builtin
+
+
+_osqp = _load_osqp_solver()
 
 #: Minimum slack (m/s) a row must be able to reach within the input box to count as feasible.
 FEASIBILITY_TOL = 1e-6

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from importlib import metadata
 from typing import Any
 
-from agents.builtin import BUILTINS
 from agents.controller import Controller, ControllerError
 
 #: The entry-point group third-party packages register controllers in.
@@ -132,9 +131,18 @@ def _has_type(value: Any, kind: type, optional: bool) -> bool:
     return isinstance(value, kind)
 
 
+def _builtins() -> dict[str, type]:
+    """The built-in controllers by name, imported on first use: an agent running a
+    ``module:Class`` controller does not load the filter (numpy's linear algebra, the GP,
+    OSQP) it does not use."""
+    from agents.builtin import BUILTINS
+
+    return BUILTINS
+
+
 def builtin_names() -> tuple[str, ...]:
     """The built-in controller names, the default first."""
-    return tuple(BUILTINS)
+    return tuple(_builtins())
 
 
 def _entry_points() -> dict[str, metadata.EntryPoint]:
@@ -143,12 +151,13 @@ def _entry_points() -> dict[str, metadata.EntryPoint]:
 
 def known_names() -> list[str]:
     """Built-in and entry-point names (``module:Class`` names are not listed)."""
-    return [*BUILTINS, *sorted(set(_entry_points()) - set(BUILTINS))]
+    builtins = _builtins()
+    return [*builtins, *sorted(set(_entry_points()) - set(builtins))]
 
 
 def _load(name: str) -> Callable[..., Any]:
-    if name in BUILTINS:
-        return BUILTINS[name]
+    if ":" not in name and name in _builtins():  # a built-in name has no ":"
+        return _builtins()[name]
     if ":" in name:
         module_name, _, attr = name.partition(":")
         if not module_name or not attr:
