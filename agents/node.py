@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import gc
 import math
+import os
 import queue
 import signal
 import sys
@@ -81,6 +82,8 @@ POSE_HISTORY = 256
 _RESET = object()
 #: while a world is served, a pose this far (ns) ahead of the newest is refused as absurd
 POSE_AHEAD_NS = 5_000_000_000
+#: Zenoh's runtime threads in an agent process (the ZENOH_RUNTIME environment variable)
+AGENT_ZENOH_RUNTIME = "(rx: (worker_threads: 1))"
 #: a goal may be stamped this much after / before the newest pose (ns)
 GOAL_STAMP_WINDOW = {"ahead_ns": 1_000_000_000, "behind_ns": 10_000_000_000}
 
@@ -664,6 +667,10 @@ def main(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    # An agent has one link, to its router: one receiving worker serves it, and a second
+    # only adds wake-ups (Zenoh's default is two). Read when Zenoh starts its runtime,
+    # below; a ZENOH_RUNTIME the user set wins.
+    os.environ.setdefault("ZENOH_RUNTIME", AGENT_ZENOH_RUNTIME)
     with zenoh.open(config_from_args(args)) as session:
         node = AgentNode(
             session,
