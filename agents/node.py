@@ -82,6 +82,8 @@ POSE_HISTORY = 256
 _RESET = object()
 #: while a world is served, a pose this far (ns) ahead of the newest is refused as absurd
 POSE_AHEAD_NS = 5_000_000_000
+#: the agent's watchdog checks its deadlines at most this often (s)
+WATCHDOG_MIN_WAIT = 0.05
 #: Zenoh's runtime threads in an agent process (the ZENOH_RUNTIME environment variable)
 AGENT_ZENOH_RUNTIME = "(rx: (worker_threads: 1))"
 #: a goal may be stamped this much after / before the newest pose (ns)
@@ -533,11 +535,32 @@ class AgentNode:
     def run(self) -> None:
         """Serve until ``stop`` is set (inputs arrive on Zenoh's threads; this is the watchdog)."""
         try:
-            while not self.stop.wait(0.05):
+            wait = WATCHDOG_MIN_WAIT
+            while not self.stop.wait(wait):
                 with self._lock:
                     self._watchdog()
+                    wait = self._watchdog_wait()
         finally:
             self.close()
+
+    def _watchdog_wait(self) -> float:
+        """Seconds until the watchdog has something to check (at least
+        :data:`WATCHDOG_MIN_WAIT`): the earliest deadline of the step in progress, the
+        waiting pose and the world's silence. What starts later (a step, a pose, a silence)
+        cannot be due sooner than the shortest of the three timeouts from now, so that is
+        the longest wait: a lockstep run no longer wakes every agent 20 times per wall
+        second whatever its pace."""
+        now = time.monotonic()
+        due = now + min(self.step_deadline, self.input_wait, self.world_timeout)
+        with self._state:
+            busy = None if self._hung else self._busy
+        if busy is not None:
+            due = min(due, busy[1] + self.step_deadline)
+        if self._pose_msg is not None:
+            due = min(due, self._pose_since + self.input_wait)
+        if not self._world_missing:
+            due = min(due, self._last_pose_wall + self.world_timeout)
+        return max(WATCHDOG_MIN_WAIT, due - now)
 
     def close(self) -> None:
         """Stop the controller's thread (after the step it may be in)."""
