@@ -1,5 +1,5 @@
-"""``zencbf bench scale [--robots 4,8,...] [--duration S] [--md F] [--png F]``: what each
-robot costs.
+"""``zencbf bench scale [--robots 4,8,...] [--duration S] [--controller NAME] [--md F]
+[--png F]``: what each robot costs.
 
 For each N, one N-robot circle swap through the real stack (router, world, N agent
 processes, no recorder; lockstep), and per N:
@@ -9,7 +9,11 @@ processes, no recorder; lockstep), and per N:
 * CPU seconds per robot-step, split into world, router and agents: each process's
   user + system time (``/proc/<pid>/stat``) between simulated times 1 s and
   ``duration - 1`` s, read when the world's clock passes them, divided by N x ticks;
-* context switches per robot-step, the same split (every thread's voluntary and
+* the agents' CPU per robot-step split by thread name (``--json`` only): Zenoh's
+  ``rx-`` threads (which also run the agent's input callbacks), ``tx-``, ``app-``,
+  ``net-``, and Python's own threads (the main thread and the controller's, named after
+  the interpreter: Python 3.11 does not name OS threads);
+* context switches per robot-step, split like the CPU time (every thread's voluntary and
   involuntary switches, ``/proc/<pid>/task/*/status``): how often a tick puts a thread
   to sleep and wakes it;
 * the load average (1 min) after each run: the machine's other work slows every figure;
@@ -17,7 +21,9 @@ processes, no recorder; lockstep), and per N:
   and the part of it no other process shares (private pages, ``smaps_rollup``): the
   shared libraries' pages count in every agent's RSS but are in memory once.
 
-``--md`` writes the table, with the command, machine and commit; ``--png`` plots it.
+``--controller tools.bench.null_controller:ZeroCommand`` runs agents that do nothing but
+answer zero: what the stack costs with no filter at all. ``--md`` writes the table, with
+the command, machine and commit; ``--png`` plots it.
 Runs need the machine to themselves: another job beside them slows every figure.
 """
 
@@ -36,6 +42,7 @@ from typing import Any
 from schemas.scenario import ScenarioError, parse_scenario
 from schemas.wire import DEFAULT_WIRE, WIRES
 from tools.bench.run import swap_radius
+from tools.launch.controllers import with_controllers
 from tools.launch.run import RunConfig, run_scenario
 from tools.launch.scenario_gen import swap_scenario_toml
 
@@ -44,10 +51,13 @@ _TICK = os.sysconf("SC_CLK_TCK")
 
 
 def process_cpu_s(pid: int) -> float | None:
-    """User + system CPU seconds of ``pid`` so far, or None when it is gone."""
+    """User + system CPU seconds of ``pid`` so far, or None when it is gone (or a zombie,
+    whose threads' times are no longer counted)."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
+        return None
+    if fields[0] in ("Z", "X"):
         return None
     return (int(fields[11]) + int(fields[12])) / _TICK
 
@@ -86,6 +96,26 @@ def process_switches(pid: int) -> int | None:
     return total
 
 
+def thread_cpu_s(pid: int) -> dict[str, float]:
+    """User + system CPU seconds of each of ``pid``'s live threads so far, summed by
+    thread name with its digits dropped (``rx-0`` and ``rx-1`` count as ``rx-``); empty
+    when the process is gone."""
+    out: dict[str, float] = {}
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return out
+    for tid in tasks:
+        try:
+            text = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
+        except OSError:
+            continue  # the thread ended meanwhile
+        name = text[text.index("(") + 1 : text.rindex(")")].rstrip("0123456789")
+        fields = text.rsplit(")", 1)[1].split()
+        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / _TICK
+    return out
+
+
 def process_rss_mib(pid: int) -> float | None:
     """Resident memory of ``pid`` (MiB), or None when it is gone."""
     try:
@@ -99,16 +129,41 @@ def process_rss_mib(pid: int) -> float | None:
 
 class Sampler:
     """Reads every process's CPU time (and the agents' memory) when the world's clock
-    passes two simulated times, from a Zenoh subscription to the run's clock."""
+    passes two simulated times, from a Zenoh subscription to the run's clock.
+
+    The subscription lives in a thread of its own, in a ``with zenoh.open(...)`` session
+    closed by :meth:`close`. The world is started with ``--await-clock-subscriber``, so
+    it does not tick before that subscription matches its clock publisher: the sampler
+    sees every tick from the first.
+    """
+
+    #: wall seconds :meth:`on_start` waits for the subscription to be declared
+    START_TIMEOUT_S = 60.0
 
     def __init__(self, t1: float, t2: float) -> None:
         self.t1, self.t2 = t1, t2
         self.readings: list[dict[str, Any]] = []
         self._launcher: Any = None
-        self._session: Any = None
         self._lock = threading.Lock()
+        self._ready = threading.Event()
+        self._stop = threading.Event()
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
 
     def on_start(self, launcher: Any) -> None:
+        """The launcher's hook once every process is started: subscribe to the clock,
+        and return when the subscription is declared (RuntimeError if it failed)."""
+        self._launcher = launcher
+        self._thread = threading.Thread(target=self._run, name="scale-sampler", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(self.START_TIMEOUT_S) or self._error is not None:
+            self.close()
+            raise RuntimeError(
+                f"bench scale: the sampler could not subscribe to the run's clock "
+                f"({self._error or f'no session within {self.START_TIMEOUT_S:g} s'})"
+            )
+
+    def _run(self) -> None:
         import zenoh
 
         from schemas.codec import decode
@@ -118,11 +173,17 @@ class Sampler:
         def on_clock(sample: zenoh.Sample) -> None:
             self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
 
-        self._launcher = launcher
-        self._session = zenoh.open(launcher.monitor_config())
-        cfg = launcher.cfg
+        cfg = self._launcher.cfg
         wire = make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace)
-        self._session.declare_subscriber(wire.world_key("clock"), on_clock)
+        try:
+            with zenoh.open(self._launcher.monitor_config()) as session:
+                session.declare_subscriber(wire.world_key("clock"), on_clock)
+                self._ready.set()
+                self._stop.wait()
+        except Exception as exc:  # reported by on_start, or seen as missing readings
+            self._error = exc
+        finally:
+            self._ready.set()
 
     def _tick(self, t: float) -> None:
         with self._lock:
@@ -135,15 +196,21 @@ class Sampler:
         cpu: dict[str, float] = {"world": 0.0, "router": 0.0, "agents": 0.0}
         switches: dict[str, int] = dict.fromkeys(cpu, 0)
         rss, private = [], []
+        threads: dict[str, float] = {}
+        gone: list[str] = []  # processes that had ended (their CPU time is lost)
         for child in self._launcher.children:
             role = "agents" if child.name.startswith("agent") else child.name
             if role not in cpu:
                 continue
             used = process_cpu_s(child.proc.pid)
+            if used is None:
+                gone.append(child.name)
             cpu[role] += used or 0.0
             switches[role] += process_switches(child.proc.pid) or 0
             if role == "agents":
                 rss.append(process_rss_mib(child.proc.pid) or 0.0)
+                for name, used_s in thread_cpu_s(child.proc.pid).items():
+                    threads[name] = threads.get(name, 0.0) + used_s
                 private.append(process_private_mib(child.proc.pid) or 0.0)
         return {
             "t": t,
@@ -152,34 +219,60 @@ class Sampler:
             "switches": switches,
             "rss": rss,
             "private": private,
+            "agent_threads": threads,
+            "gone": gone,
         }
 
     def close(self) -> None:
-        if self._session is not None:
-            self._session.close()
-            self._session = None
+        """Close the subscription's session (its thread ends)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
+            self._thread = None
 
 
-def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]:
+def measure(
+    n: int, duration: float, wire: str = DEFAULT_WIRE, controller: str | None = None
+) -> dict[str, Any]:
     """One N-robot swap through the stack on ``wire`` ("ros2" or "bridge"); its figures
-    (see the module docstring)."""
+    (see the module docstring). ``controller``: every agent's controller, any name
+    ``zencbf run --variant`` takes (default the scenario's, ``ce-cbf``); e.g.
+    ``tools.bench.null_controller:ZeroCommand`` for the stack's cost without a filter.
+
+    Raises:
+        ScenarioError: ``controller`` cannot be found or built.
+    """
     text = swap_scenario_toml(n, swap_radius(n), name=f"swap{n}", duration=duration)
     scenario = parse_scenario(text, source=f"swap --n {n}")
+    if controller is not None:
+        scenario, _ = with_controllers(scenario, variant=controller)
     sampler = Sampler(1.0, duration - 1.0)
     cfg = RunConfig(scenario=scenario, progress=False, on_start=sampler.on_start, wire=wire)
-    cfg.extra_world_args = ["--run-to-end"]
+    # The world waits for the sampler's subscription before tick 0 and runs the whole duration.
+    cfg.extra_world_args = ["--run-to-end", "--await-clock-subscriber"]
     try:
         code, summary = run_scenario(cfg)
+    except RuntimeError as exc:  # the sampler could not subscribe
+        return {"robots": n, "error": str(exc)}
     finally:
         sampler.close()
     if summary is None or len(sampler.readings) < 2:
         return {"robots": n, "error": f"the run failed (exit {code}) or ended early"}
     a, b = sampler.readings
+    gone = sorted(set(a["gone"]) | set(b["gone"]))
+    if gone:
+        return {"robots": n, "error": f"{', '.join(gone)} had ended at a reading"}
     ticks = (b["t"] - a["t"]) / scenario.dt
     per_step = {k: (b["cpu"][k] - a["cpu"][k]) / (n * ticks) * 1e3 for k in a["cpu"]}
     switches = {k: (b["switches"][k] - a["switches"][k]) / (n * ticks) for k in a["switches"]}
+    threads = {
+        name: (used - a["agent_threads"].get(name, 0.0)) / (n * ticks) * 1e3
+        for name, used in sorted(b["agent_threads"].items())
+    }
     return {
         "robots": n,
+        "window_s": [a["t"], b["t"]],  # simulated times of the two readings
+        "window_ticks": round(ticks),
         "realtime_factor": summary["realtime_factor"],
         "window_rtf": (b["t"] - a["t"]) / (b["wall"] - a["wall"]),
         "latency_p50_ms": summary["scan_to_command"]["p50_ms"],
@@ -187,6 +280,9 @@ def measure(n: int, duration: float, wire: str = DEFAULT_WIRE) -> dict[str, Any]
         "cpu_ms_per_robot_step": per_step,
         "cpu_ms_per_robot_step_total": sum(per_step.values()),
         "switches_per_robot_step": switches,
+        # the agents' CPU ms per robot-step by thread name (a thread started in the
+        # window counts from its start)
+        "agent_threads_ms_per_robot_step": threads,
         "rss_mib_per_agent": statistics.median(b["rss"]) if b["rss"] else None,
         "private_mib_per_agent": statistics.median(b["private"]) if b["private"] else None,
         "timeouts": sum(r["timeouts"] for r in summary["robots"]),
@@ -264,6 +360,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wire", choices=WIRES, default=DEFAULT_WIRE, help=f"the wire (default {DEFAULT_WIRE})"
     )
+    parser.add_argument(
+        "--controller",
+        metavar="NAME",
+        help="every agent's controller, as `zencbf run --variant` (default ce-cbf); "
+        "tools.bench.null_controller:ZeroCommand measures the stack without a filter",
+    )
     parser.add_argument("--md", metavar="FILE", help="write the table (with machine and commit)")
     parser.add_argument("--png", metavar="FILE", help="write the plot")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -284,7 +386,7 @@ def main(args: argparse.Namespace) -> int:
     load0 = os.getloadavg()[0]
     for n in counts:
         try:
-            rows.append(measure(n, args.duration, args.wire))
+            rows.append(measure(n, args.duration, args.wire, args.controller))
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -296,9 +398,10 @@ def main(args: argparse.Namespace) -> int:
         print(text)
     if args.md:
         m = machine()
+        controller = f" --controller {args.controller}" if args.controller else ""
         head = (
             f"`zencbf bench scale --robots {args.robots} --duration {args.duration:g} "
-            f"--wire {args.wire}` at "
+            f"--wire {args.wire}{controller}` at "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {m['commit']}; {m['cpu']}, "
             f"{m['cores']} cores, Python {m['python']}; load average (1 min) {load0:.1f} at "
             f"the start, {os.getloadavg()[0]:.1f} at the end, and after each N in the table\n\n"
