@@ -21,7 +21,9 @@ from schemas.scenario import load_scenario
 from world.node import WorldNode
 
 FUZZ = settings(
-    max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=1500,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
 
 
