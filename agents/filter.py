@@ -50,7 +50,7 @@ from agents.params import FilterParams
 from agents.policy import Policy
 from agents.qp import CbfQp
 from agents.scan import RayTable, read_scan
-from agents.scan_filter import median_filter_scan
+from agents.scan_filter import FilteredScanReader
 from agents.unicycle import si_to_unicycle
 
 
@@ -184,6 +184,14 @@ class SafetyFilter:
         self.policy_config = params.policy
         self.policy = Policy(int(seed), self.policy_config)
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
+        self._scan_reader = (
+            FilteredScanReader(
+                rays, max_range=self.max_range, body_radius=params.robot_radius,
+                window=self._scan_window,
+            )
+            if self._scan_window > 1
+            else None
+        )  # fmt: skip
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self.seed = int(seed)
         self.reset()
@@ -342,14 +350,10 @@ class SafetyFilter:
         if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
             return self._refuse("bad_input", "pose, goal or scan_pose is not finite")
 
-        if self._scan_window > 1:
-            ranges = median_filter_scan(
-                ranges,
-                max_range=self.max_range,
-                body_radius=p.robot_radius,
-                window=self._scan_window,
-            )
-        reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
+        if self._scan_reader is not None:  # read_scan(median_filter_scan(...)), fused
+            reading = self._scan_reader(ranges)
+        else:
+            reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
         if not reading.ok:
             return self._refuse("bad_scan", reading.reason, reading.n_invalid)
 

@@ -51,9 +51,16 @@ def way_is_clear(
         return True
     rel = returns - start
     if length == 0.0:
-        return bool(np.min(np.abs(rel)) > clearance)
+        return bool(_min(np.abs(rel)) > clearance)
     # Coordinates along the segment (s, in m) and across it (n, in m).
     along = rel * (seg.conjugate() / length)
-    s = np.clip(along.real, 0.0, length)
+    # s clipped to [0, length]: np.clip's values, without its ~3 us of Python-level work
+    s = _max(along.real, 0.0)
+    _lower(s, length, out=s)
     dist = np.abs(along - s)
-    return bool(np.min(dist) > clearance)
+    return bool(_min(dist) > clearance)
+
+
+_min = np.minimum.reduce
+_max = np.maximum
+_lower = np.minimum

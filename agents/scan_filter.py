@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.scan import ScanReading, read_scan
+
 _min = np.fmin.reduce  # ignores NaN
 
 #: Median window (rays) of the default variant ``ce-cbf``.
@@ -95,3 +97,87 @@ def _median5_circular(x: np.ndarray) -> np.ndarray:
 def _median_of_3(lo: np.ndarray, hi: np.ndarray, e: np.ndarray) -> np.ndarray:
     """Median of (lo, hi, e) given lo <= hi element-wise."""
     return np.minimum(np.maximum(lo, e), hi)
+
+
+class FilteredScanReader:
+    """:func:`median_filter_scan` then :func:`agents.scan.read_scan`, fused and buffered.
+
+    ``reader(ranges)`` is the same :class:`agents.scan.ScanReading` as
+    ``read_scan(median_filter_scan(ranges, ...), rays=rays, max_range=max_range)``, bit
+    for bit, in about a third of the time (a 360-ray scan, 5-ray window): a scan of
+    ``rays`` floats with no negative, in-body or -inf range is cleaned and filtered in
+    buffers allocated once, with the median's pair minima and maxima shared by
+    neighbouring windows, and read without a second pass; a scan with nothing in range
+    is read without a median. Anything else (other windows, in-body or invalid returns,
+    malformed scans) goes through the two functions themselves.
+
+    Args:
+        rays: number of rays of the scans to read.
+        max_range, body_radius, window: as :func:`median_filter_scan` (m, m, rays).
+    """
+
+    def __init__(
+        self, rays: int, *, max_range: float, body_radius: float, window: int = DEFAULT_WINDOW
+    ) -> None:
+        if window < 1 or window % 2 == 0:
+            raise ValueError(f"window must be an odd number of rays >= 1, got {window!r}")
+        self.rays = int(rays)
+        self.max_range = float(max_range)
+        self.body_radius = float(body_radius)
+        self.window = int(window)
+        self._fast = self.window == 5 and self.rays >= 5
+        n = self.rays
+        pad = np.zeros(n + 4)  # circular padding: pad[k + 2] = clean[k]
+        pair_lo, pair_hi = np.zeros(n + 3), np.zeros(n + 3)
+        self._out, self._hi = np.zeros(n), np.zeros(n)
+        self._mask = np.zeros(n, dtype=bool)
+        self._pad = pad
+        # views made once: slicing costs as much as the arithmetic on 360 floats
+        self._clean = pad[2 : n + 2]
+        self._wrap = (pad[0:2], pad[n : n + 2], pad[n + 2 : n + 4], pad[2:4])
+        self._pairs = (pad[: n + 3], pad[1 : n + 4], pair_lo, pair_hi)
+        self._quads = (pair_lo[0:n], pair_lo[2 : n + 2], pair_hi[0:n], pair_hi[2 : n + 2])
+        self._last = pad[4 : n + 4]
+
+    def __call__(self, ranges: object) -> ScanReading:
+        """The reading of the filtered scan (see the class docstring)."""
+        if (
+            not self._fast
+            or not isinstance(ranges, np.ndarray)
+            or ranges.dtype.kind != "f"
+            or ranges.shape != (self.rays,)
+        ):
+            return self._slow(ranges)
+        low = float(_min(ranges))  # NaN (no return) ignored; NaN only if every ray is NaN
+        if not low >= self.body_radius:  # in-body or negative returns, or all NaN
+            return self._slow(ranges)
+        if low >= self.max_range:  # nothing in range: every median is max_range
+            return ScanReading(True, np.zeros(0, dtype=np.intp), np.zeros(0), 0, "")
+        mn, mx = np.minimum, np.maximum
+        clean = self._clean
+        np.fmin(ranges, self.max_range, out=clean, dtype=np.float64)  # no return -> max_range
+        head, tail_src, tail, head_src = self._wrap
+        head[...] = tail_src
+        tail[...] = head_src
+        a, b, lo, hi = self._pairs
+        mn(a, b, out=lo)  # lo[k] = min(pad[k], pad[k + 1]), shared by windows k and k - 2
+        mx(a, b, out=hi)
+        lo_ab, lo_cd, hi_ab, hi_cd = self._quads
+        out, g = self._out, self._hi
+        # window k is pad[k .. k + 4] = (a, b, c, d, e): f, g the middle two of (a, b, c,
+        # d) as in _median5_circular, then the median of (min(f, g), max(f, g), e)
+        f = mx(lo_ab, lo_cd, out=out)
+        mn(hi_ab, hi_cd, out=g)
+        lo3 = mn(f, g)
+        mx(f, g, out=g)
+        mx(lo3, self._last, out=lo3)
+        mn(lo3, g, out=lo3)
+        mask = np.less(lo3, self.max_range, out=self._mask)
+        idx = mask.nonzero()[0]
+        return ScanReading(True, idx, lo3.take(idx), 0, "")
+
+    def _slow(self, ranges: object) -> ScanReading:
+        filtered = median_filter_scan(
+            ranges, max_range=self.max_range, body_radius=self.body_radius, window=self.window
+        )
+        return read_scan(filtered, rays=self.rays, max_range=self.max_range)
