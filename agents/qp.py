@@ -23,6 +23,11 @@ Whatever OSQP does not deliver, certified, within its iteration budget is solved
 :func:`solve_exact`, an exact active-set enumeration for two variables (the
 published code used DAQP, also an active-set solver).
 
+Before either solver: when u_nom clipped to the input box meets every row, it is the
+optimum (the box-only optimum is feasible), returned as it is (``solver = "box"``; about
+one QP in four on swap4, where OSQP's polished answer is this same point bit for bit);
+OSQP is then warm-started there, about where its own answer would have left it.
+
 Formulation given to OSQP: variables ``(u_x, u_y, s)`` with ``s`` fixed to 1 by an
 equality row, so that every number of the problem sits in a matrix:
 
@@ -153,7 +158,9 @@ class QpResult(NamedTuple):
         ux, uy: the solution (m/s); NaN when not ``feasible``.
         status: "solved", or why there is no solution.
         solver: who produced the answer: "osqp", "exact" (active-set enumeration,
-            also used when OSQP fails), or "precheck" (infeasible before solving).
+            also used when OSQP fails), "box" (u_nom clipped to the input box meets
+            every row: the optimum, without a solver) or "precheck" (infeasible before
+            solving).
         iterations: ADMM iterations OSQP used (0 if it was not called).
         osqp_status: OSQP's own status string ("" if it was not called).
     """
@@ -293,6 +300,16 @@ class CbfQp:
             return QpResult(
                 False, math.nan, math.nan, "infeasible: circulation row vs input bounds", "precheck"
             )
+        # u_nom clipped to the box meets every row: the optimum, no solver needed (the
+        # module docstring). The warm start puts OSQP about where its own answer would
+        # have left it (without it, later answers drift by rounding: swap-16 s1's mean
+        # |d omega| moved in the 14th digit; with it, 3 of 22448 commands differ, by 1e-17).
+        ux = min(max(unom[0], -b), b)
+        uy = min(max(unom[1], -b), b)
+        if gx * ux + gy * uy >= cbf_rhs and (cir is None or cir[0] * ux + cir[1] * uy >= k_sts):
+            if self.backend == "osqp":
+                self._warm(unom, ux, uy)
+            return QpResult(True, ux, uy, "solved", "box")
         iterations = 0
         osqp_status = ""
         # A feasible set thinner than ADMM's tolerance (the circulation row held at the

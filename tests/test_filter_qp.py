@@ -86,8 +86,30 @@ def test_a_tiny_gradient_does_not_let_an_inexact_osqp_answer_through(qps):
 
 
 def test_osqp_solves_a_well_posed_problem_itself():
-    res = CbfQp(bound=B).solve((0.15, 0.05), (1.0, 0.2), 0.05, (-0.2, 1.0), -0.1)
+    # u_nom violates the CBF row (0.15 + 0.01 < 0.2): a solver is needed
+    res = CbfQp(bound=B).solve((0.15, 0.05), (1.0, 0.2), 0.2, (-0.2, 1.0), -0.1)
     assert (res.feasible, res.solver, res.osqp_status) == (True, "osqp", "solved")
+
+
+def test_a_problem_whose_clipped_nominal_input_meets_every_row_needs_no_solver():
+    qp = CbfQp(bound=B)
+    problem = ((0.35, 0.05), (1.0, 0.2), 0.05, (-0.2, 1.0), -0.1)  # u_x clipped to B
+    res = qp.solve(*problem)
+    assert (res.feasible, res.solver, res.ux, res.uy) == (True, "box", B, 0.05)
+    osqp = CbfQp(bound=B)._solve_osqp(*problem)  # what OSQP answers: the same point
+    assert (osqp.solver, osqp.ux, osqp.uy) == ("osqp", B, 0.05)
+
+
+@settings(max_examples=300, deadline=None)
+@given(problems, st.booleans())
+def test_the_box_answer_is_the_exact_solvers(qps, problem, with_cir):
+    unom, g, rhs, _, k_sts = problem
+    norm = math.hypot(*g)
+    cir = (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+    a = qps[0].solve(unom, g, rhs, cir, k_sts)
+    if a.solver == "box":
+        b = solve_exact(unom, [(*g, rhs)] + ([(*cir, k_sts)] if cir else []), box=B)
+        assert b is not None and abs(a.ux - b[0]) <= 1e-12 and abs(a.uy - b[1]) <= 1e-12
 
 
 @settings(max_examples=200, deadline=None)
@@ -167,5 +189,5 @@ def test_a_sliver_feasible_set_goes_to_the_exact_solver_and_is_solved():
 
 def test_a_circulation_row_with_ample_slack_is_left_to_osqp():
     qp = CbfQp(bound=0.2)
-    res = qp.solve((0.1, 0.1), (0.0, 1.0), -0.5, cir=(1.0, 0.0), k_sts=0.05)
+    res = qp.solve((0.0, 0.1), (0.0, 1.0), -0.5, cir=(1.0, 0.0), k_sts=0.05)  # the row active
     assert res.feasible and res.solver == "osqp"

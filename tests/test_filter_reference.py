@@ -93,5 +93,7 @@ def test_bench_reports_the_statistics(capsys):
     assert out["steps"] == 1048
     assert 0 < out["median_us"] <= out["p99_us"]
     assert out["mean_us"] > 0
-    assert out["qp_solver_counts"] == {"exact": 1048}
-    assert set(out["median_us_by_solver"]) == {"exact"}
+    # u_nom clipped to the box meets every row in 240 of them: no solver needed
+    assert out["qp_solver_counts"] == {"exact": 808, "box": 240}
+    assert set(out["median_us_by_solver"]) == {"exact", "box"}
+
