@@ -97,3 +97,16 @@ def test_bench_reports_the_statistics(capsys):
     assert out["qp_solver_counts"] == {"exact": 808, "box": 240}
     assert set(out["median_us_by_solver"]) == {"exact", "box"}
 
+
+def test_bench_times_several_variants_in_one_command(capsys):
+    ns = argparse.Namespace(
+        file=str(DATA / "swap4_steps.npz"),
+        variant=["ce-cbf", "ce-cbf-paper", "ce-cbf"],
+        qp_backend="exact",
+        repeat=1,
+        json=True,
+    )
+    assert bench_filter.main(ns) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [d["variant"] for d in lines] == ["ce-cbf", "ce-cbf-paper"]  # each once
+    assert all(d["steps"] == 1048 and d["median_us"] > 0 for d in lines)

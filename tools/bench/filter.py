@@ -5,6 +5,10 @@ Replays the file open loop (as ``zencbf verify-steps`` does) and times every
 circulation, QP, unicycle map) with ``time.perf_counter_ns``; statistics are over
 the steps with obstacles in range (at least one return in the scan), pooled over
 robots and repeats. The first pass is a warm-up and is not counted.
+
+Several ``--variant`` options are timed interleaved, one robot's sequence at a time
+(order reversed every pass), so that other work on a shared machine weighs on each
+alike: compare variants within one command, never across commands.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import os
 import sys
 import time
 from collections import Counter
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -28,57 +33,66 @@ def time_steps(
     step_file: StepFile, *, variant: str = "ce-cbf-paper", qp_backend: str = "osqp", repeat: int = 3
 ) -> tuple[np.ndarray, list[str]]:
     """Step times (us) of the steps with a return in range, and who answered each one's QP
-    (``StepRecord.qp_solver``: "osqp", "exact", "precheck")."""
-    params = FilterParams.from_mapping({"variant": variant}, base=step_file.params)
+    (``StepRecord.qp_solver``: "osqp", "exact", "box", "precheck")."""
+    return time_variants(step_file, [variant], qp_backend=qp_backend, repeat=repeat)[variant]
+
+
+def time_variants(
+    step_file: StepFile,
+    variants: Sequence[str],
+    *,
+    qp_backend: str = "osqp",
+    repeat: int = 3,
+) -> dict[str, tuple[np.ndarray, list[str]]]:
+    """:func:`time_steps` of several variants, interleaved robot by robot: variant ->
+    (step times in us, QP solver of each step)."""
+    params = {v: FilterParams.from_mapping({"variant": v}, base=step_file.params) for v in variants}
     a = step_file.arrays
     pos, theta, ranges = a["pos"], a["theta"], a["ranges"]
     has_return = (ranges < step_file.max_range).any(axis=-1)
-    times: list[float] = []
-    solvers: list[str] = []
+    times: dict[str, list[float]] = {v: [] for v in variants}
+    solvers: dict[str, list[str]] = {v: [] for v in variants}
     for rep in range(repeat + 1):
         for r in range(step_file.robots):
-            f = SafetyFilter(
-                params, rays=ranges.shape[2], max_range=step_file.max_range, qp_backend=qp_backend
-            )
-            goal = tuple(step_file.goals[r])
-            for t in range(step_file.steps):
-                pose = (float(pos[t, r, 0]), float(pos[t, r, 1]), float(theta[t, r]))
-                scan = ranges[t, r]
-                t0 = time.perf_counter_ns()
-                _, rec = f.step(scan, pose, goal)
-                dt = time.perf_counter_ns() - t0
-                if rep and has_return[t, r]:
-                    times.append(dt * 1e-3)
-                    solvers.append(rec.qp_solver)
-    return np.asarray(times), solvers
+            for v in variants if rep % 2 == 0 else variants[::-1]:
+                f = SafetyFilter(
+                    params[v], rays=ranges.shape[2], max_range=step_file.max_range,
+                    qp_backend=qp_backend,
+                )  # fmt: skip
+                goal = tuple(step_file.goals[r])
+                for t in range(step_file.steps):
+                    pose = (float(pos[t, r, 0]), float(pos[t, r, 1]), float(theta[t, r]))
+                    scan = ranges[t, r]
+                    t0 = time.perf_counter_ns()
+                    _, rec = f.step(scan, pose, goal)
+                    dt = time.perf_counter_ns() - t0
+                    if rep and has_return[t, r]:
+                        times[v].append(dt * 1e-3)
+                        solvers[v].append(rec.qp_solver)
+    return {v: (np.asarray(times[v]), solvers[v]) for v in variants}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="step-vector archive (.npz)")
-    parser.add_argument("--variant", default="ce-cbf-paper", choices=VARIANTS)
+    parser.add_argument(
+        "--variant",
+        action="append",
+        choices=VARIANTS,
+        help="variant to time (default ce-cbf-paper); repeat it to time several, interleaved",
+    )
     parser.add_argument("--qp-backend", default="osqp", choices=BACKENDS)
     parser.add_argument("--repeat", type=int, default=3, help="timed passes over the file")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-
-
-def main(args: argparse.Namespace) -> int:
-    if args.repeat < 1:
-        print("bench filter: --repeat must be at least 1", file=sys.stderr)
-        return 2
-    try:
-        sf = load_step_file(args.file, variant=args.variant)
-    except StepFileError as exc:
-        print(f"bench filter: {exc}", file=sys.stderr)
-        return 2
-    times, solvers = time_steps(
-        sf, variant=args.variant, qp_backend=args.qp_backend, repeat=args.repeat
+    parser.add_argument(
+        "--json", action="store_true", help="print one JSON object per variant, one per line"
     )
-    if len(times) == 0:
-        print("bench filter: no step has an obstacle in range", file=sys.stderr)
-        return 2
-    out = {
-        "file": str(args.file),
-        "variant": args.variant,
+
+
+def _statistics(
+    file: str, variant: str, args: argparse.Namespace, times: np.ndarray, solvers: list[str]
+) -> dict:
+    return {
+        "file": file,
+        "variant": variant,
         "qp_backend": args.qp_backend,
         "steps": int(len(times)),
         "repeat": args.repeat,
@@ -94,12 +108,33 @@ def main(args: argparse.Namespace) -> int:
         },
         "load_avg_1min": os.getloadavg()[0],  # other work on the machine inflates the times
     }
-    if args.json:
-        print(json.dumps(out))
-    else:
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.repeat < 1:
+        print("bench filter: --repeat must be at least 1", file=sys.stderr)
+        return 2
+    variants = args.variant or ["ce-cbf-paper"]
+    if isinstance(variants, str):
+        variants = [variants]
+    variants = list(dict.fromkeys(variants))  # each once, in the order given
+    try:
+        sf = load_step_file(args.file, variant=variants[0])
+    except StepFileError as exc:
+        print(f"bench filter: {exc}", file=sys.stderr)
+        return 2
+    timed = time_variants(sf, variants, qp_backend=args.qp_backend, repeat=args.repeat)
+    if len(timed[variants[0]][0]) == 0:
+        print("bench filter: no step has an obstacle in range", file=sys.stderr)
+        return 2
+    for v in variants:
+        out = _statistics(str(args.file), v, args, *timed[v])
+        if args.json:
+            print(json.dumps(out))
+            continue
         print(
             f"{out['file']}: {out['steps']} timed steps ({args.repeat} passes), "
-            f"variant {args.variant}, QP {args.qp_backend}"
+            f"variant {v}, QP {args.qp_backend}"
         )
         print(
             f"  median {out['median_us']:.1f} us  p99 {out['p99_us']:.1f} us  "
@@ -110,8 +145,8 @@ def main(args: argparse.Namespace) -> int:
         print(
             "  answers by "
             + ", ".join(
-                f"{k or 'none'}: {counts[k]} (median {v:.1f} us)"
-                for k, v in out["median_us_by_solver"].items()
+                f"{k or 'none'}: {counts[k]} (median {med:.1f} us)"
+                for k, med in out["median_us_by_solver"].items()
             )
         )
     return 0
