@@ -94,5 +94,20 @@ def test_bench_reports_the_statistics(capsys):
     assert 0 < out["median_us"] <= out["p99_us"]
     assert out["mean_us"] > 0
     assert out["cpu_mean_us"] > 0 and out["cpu_mean_us_all_steps"] > 0
-    assert out["qp_solver_counts"] == {"exact": 1048}
-    assert set(out["median_us_by_solver"]) == {"exact"}
+    # u_nom clipped to the box meets every row in 240 of them: no solver needed
+    assert out["qp_solver_counts"] == {"exact": 808, "box": 240}
+    assert set(out["median_us_by_solver"]) == {"exact", "box"}
+
+
+def test_bench_times_several_variants_in_one_command(capsys):
+    ns = argparse.Namespace(
+        file=str(DATA / "swap4_steps.npz"),
+        variant=["ce-cbf", "ce-cbf-paper", "ce-cbf"],
+        qp_backend="exact",
+        repeat=1,
+        json=True,
+    )
+    assert bench_filter.main(ns) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [d["variant"] for d in lines] == ["ce-cbf", "ce-cbf-paper"]  # each once
+    assert all(d["steps"] == 1048 and d["median_us"] > 0 for d in lines)
