@@ -35,9 +35,22 @@ def _result(variant: str, family: str, seed: int, success: bool) -> dict:
             "controller_faults": 0,
             "sim_s": 9.0,
             # 100 ticks (2 s): |dv| 1 m/s, |d omega| 20 rad/s in all, jerks of 50 m/s^3,
-            # 3 hold switches
+            # 3 hold switches, 4 mode switches
             "smoothness": smoothness(
-                [Smoothness(100, 2.0, 1.0, 20.0, 100 * 50.0**2, 0.0, record_s=2.0, hold_switches=3)]
+                [
+                    Smoothness(
+                        100,
+                        2.0,
+                        1.0,
+                        20.0,
+                        100 * 50.0**2,
+                        0.0,
+                        record_s=2.0,
+                        hold_switches=3,
+                        mode_s=2.0,
+                        mode_switches=4,
+                    )
+                ]
             ),
         },
         "robots": [],
@@ -72,6 +85,7 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "deadlocks",
         "livelocks",
         "hold sw/min",
+        "mode sw/min",
         "mean abs dv (m/s²)",
         "mean abs dω (rad/s²)",
         "RMS jerk (m/s³)",
@@ -89,6 +103,7 @@ def test_markdown_table_has_a_header_and_one_line_per_variant_and_family():
         "0",
         "0",
         "90.0",
+        "120.0",
         "0.50",
         "10.0",
         "50",

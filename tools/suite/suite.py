@@ -302,10 +302,10 @@ def markdown_table(rows: Sequence[dict]) -> str:
     """The suite's table: one line per (variant, family)."""
     head = (
         "| variant | family | runs | success | contacts | min clearance (m) | mean t_goal (s) "
-        "| slowdown | deadlocks | livelocks | hold sw/min | mean abs dv (m/s²) "
+        "| slowdown | deadlocks | livelocks | hold sw/min | mode sw/min | mean abs dv (m/s²) "
         "| mean abs dω (rad/s²) | RMS jerk (m/s³) | wall (s) |"
     )
-    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [head, "|---|---|" + "---:|" * 14]
     for r in rows:
         errors = f" ({r['errors']} failed to run)" if r["errors"] else ""
         faults = f" ({r['controller_faults']} controller faults)" if r["controller_faults"] else ""
@@ -315,7 +315,8 @@ def markdown_table(rows: Sequence[dict]) -> str:
             f"| {r['contacts']} | {_num(r['min_clearance'], '.3f')} "
             f"| {_num(r['mean_t_goal'], '.1f')} | {_num(r['slowdown'], '.2f')} "
             f"| {r['deadlocks']} | {r['livelocks']}{faults} "
-            f"| {_num(sm.get('hold_switches_per_min'), '.1f')} | {_num(sm.get('dv_per_s'), '.2f')} "
+            f"| {_num(sm.get('hold_switches_per_min'), '.1f')} "
+            f"| {_num(sm.get('mode_switches_per_min'), '.1f')} | {_num(sm.get('dv_per_s'), '.2f')} "
             f"| {_num(sm.get('domega_per_s'), '.1f')} | {_num(sm.get('jerk_rms'), '.0f')} "
             f"| {r['wall_s']:.0f} |"
         )
@@ -403,10 +404,11 @@ def markdown_report(
         "before the goal, mean over robots; deadlocks / livelocks: robots not at their goal "
         f"standing still (moved < {STILL_SPEED * STILL_FOR * 100:g} cm in "
         f"{STILL_FOR:g} s) / still moving and circulating at the end (world/outcome.py); "
-        "hold sw/min: hold switches per robot-minute; mean abs dv, dω: mean change of the "
-        "applied command between ticks, per second of driving; RMS jerk of the commanded "
-        "speed; all pooled over the robots' ticks before their goal (world/outcome.py); "
-        "see docs/suite.md.",
+        "hold sw/min, mode sw/min: switches of the filter records' hold flag, and of their "
+        "policy mode (controllers that report no mode: -), per robot-minute; mean abs dv, "
+        "dω: mean change of the applied command between ticks, per second of driving; "
+        "RMS jerk of the commanded speed; all pooled over the robots' ticks before their "
+        "goal (world/outcome.py); see docs/suite.md.",
         "",
     ]
     if baseline:
