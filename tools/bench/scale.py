@@ -163,6 +163,9 @@ class Sampler:
                 f"({self._error or f'no session within {self.START_TIMEOUT_S:g} s'})"
             )
 
+    #: wall seconds between two polls of the clock subscription's queue
+    POLL_S = 0.002
+
     def _run(self) -> None:
         import zenoh
 
@@ -170,16 +173,25 @@ class Sampler:
         from schemas.messages import Clock
         from schemas.wire import make_wire
 
-        def on_clock(sample: zenoh.Sample) -> None:
-            self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
-
         cfg = self._launcher.cfg
         wire = make_wire(cfg.wire, prefix=cfg.prefix, namespace=cfg.namespace)
         try:
             with zenoh.open(self._launcher.monitor_config()) as session:
-                session.declare_subscriber(wire.world_key("clock"), on_clock)
+                # A queue, not a Python callback: Zenoh's threads then hold no Python object
+                # of this sampler, so nothing of it is left for them to release after the
+                # session closes (one in ten 4,8-robot runs aborted at interpreter exit,
+                # "FATAL: exception not rethrown", with a callback closed in this thread).
+                sub = session.declare_subscriber(
+                    wire.world_key("clock"), zenoh.handlers.FifoChannel(1024)
+                )
                 self._ready.set()
-                self._stop.wait()
+                while not self._stop.is_set():
+                    sample = sub.try_recv()
+                    if sample is None:
+                        self._stop.wait(self.POLL_S)
+                        continue
+                    self._tick(decode(Clock, sample.payload.to_bytes()).clock.to_sec())
+                sub.undeclare()
         except Exception as exc:  # reported by on_start, or seen as missing readings
             self._error = exc
         finally:
