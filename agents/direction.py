@@ -78,6 +78,7 @@ class PolicyConfig:
     yield_time: float = 3.0
     still_goal_tolerance: float = 0.1
     smooth: float = 0.0
+    hold_dwell: float = 0.0
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -94,6 +95,8 @@ class PolicyState(NamedTuple):
         stalled: time (s) since ``best`` last improved by ``progress``.
         escapes: holds ended by a stall since the robot last got eps_d (or
             ``release_fraction d0``) closer to its goal than where a hold began.
+        pending: time (s) the hold-start condition has held without a break, while
+            not holding (a hold starts once it reaches ``hold_dwell``).
     """
 
     hold: bool = False
@@ -102,6 +105,7 @@ class PolicyState(NamedTuple):
     best: float = math.nan
     stalled: float = 0.0
     escapes: int = 0
+    pending: float = 0.0
 
 
 def pick_sign(
@@ -190,12 +194,15 @@ def policy_step(
         if not released:
             return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
         state = PolicyState(False, d0, state.sign, escapes=escapes)
+    pending = 0.0
     if may_hold and k_cir_free > hold_threshold and not way_ahead_clear:
+        pending = state.pending + dt
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1
-        return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
+        if pending >= config.hold_dwell - 1e-9:
+            return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
-    return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
+    return PolicyState(False, state.d0, picked, escapes=escapes, pending=pending), k_cir_free
 
 
 def _closest_approach(

@@ -21,7 +21,8 @@ Statuses in :attr:`StepRecord.status`: ``"solved"``, ``"no_obstacle"``,
 applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``; and for
 ``ce-cbf`` instead of the infeasible one: ``"solved_without_circulation"`` (the QP
 without its circulation row), ``"climb"`` (no input meets the CBF row either: the input
-closest to u_nom that raises h at a quarter of the fastest rate the bounds allow) and
+closest to the previous one that raises h at a quarter of the fastest rate the bounds
+allow) and
 ``"steepest_ascent"`` (the bounded input that raises h fastest, should that QP fail).
 """
 
@@ -500,9 +501,9 @@ class SafetyFilter:
 
         Safety before circulation: an infeasible QP is solved again without its
         circulation row. With the CBF row alone still infeasible (h too far below c for
-        the input box), the input closest to u_nom that raises h at a fraction of the
-        fastest rate the box allows; if even that fails numerically, the input that
-        raises h fastest.
+        the input box), the input closest to the previous step's input that raises h at
+        a fraction of the fastest rate the box allows (the previous input itself when it
+        does); if even that fails numerically, the input that raises h fastest.
         """
         p = self.params
         ghx, ghy = grad
@@ -516,7 +517,12 @@ class SafetyFilter:
             return res, "solved_without_circulation", iterations, solver
         bnd = self._qp.bound
         rate = self.policy_config.climb * bnd * (abs(ghx) + abs(ghy))
-        res = self._qp.solve(unom, grad, rate, None, k_sts)
+        # From the previous input, not u_nom: it is kept while it raises h at that rate
+        # (the published answer, where it is safe), and otherwise changed as little as
+        # that rate needs. Projecting u_nom instead swung the answer from side to side
+        # as grad h wobbled about -u_nom: 32 % of swap-16 s1's |d omega| (1.9 rad/s per
+        # climb step; docs/filter-history.md, "Issue 13: where |d omega| comes from").
+        res = self._qp.solve(self._prev_u, grad, rate, None, k_sts)
         iterations += res.iterations
         if res.feasible:
             return res, "climb", iterations, solver

@@ -100,6 +100,7 @@ class FilterParams:
     yield_time: float = _POLICY.yield_time
     still_goal_tolerance: float = _POLICY.still_goal_tolerance
     smooth: float = _POLICY.smooth
+    hold_dwell: float = _POLICY.hold_dwell
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -210,6 +211,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "yield_time": (0.0, math.inf, False, False),
     "still_goal_tolerance": (0.0, math.inf, True, False),
     "smooth": (0.0, math.inf, True, False),
+    "hold_dwell": (0.0, math.inf, True, False),
 }
 #: The fields of FilterParams that make its :attr:`FilterParams.policy`.
 _POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))

@@ -1,5 +1,6 @@
 """The ce-cbf circulation policy (agents.direction) and its place in the filter."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,27 +10,41 @@ from hypothesis import strategies as st
 
 from agents.circulation import circulation_direction
 from agents.direction import DEFAULT_CONFIG, PolicyState, pick_sign, policy_step
-from agents.filter import STEP_PERIOD, SafetyFilter
+from agents.filter import SafetyFilter
 from agents.params import FilterParams
 from agents.qp import solve_exact
 
 TIE = DEFAULT_CONFIG.tie
 STEP = 0.02
 HOLDING = PolicyState(True, 1.0, 1, 1.0, 0.0, 0)
+#: the start rule without the dwell (tested on its own below): a hold starts at once
+NO_DWELL = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.0)
 
 
-def step(state, *, k=1.0, d=1.0, unom=(0.2, 0.0), grad=(-1.0, 0.0), view=False, ahead=False):
+def step(
+    state,
+    *,
+    k=1.0,
+    d=1.0,
+    unom=(0.2, 0.0),
+    grad=(-1.0, 0.0),
+    view=False,
+    ahead=False,
+    config=NO_DWELL,
+    dt=STEP,
+):
     return policy_step(
         state,
         k_cir_free=k,
         goal_distance=d,
         unom=unom,
         grad=grad,
-        dt=STEP,
+        dt=dt,
         hold_release=0.3,
         hold_threshold=0.99,
         goal_in_view=view,
         way_ahead_clear=ahead or view,
+        config=config,
     )
 
 
@@ -84,6 +99,49 @@ def test_a_hold_begins_with_plus_pi_over_2_whatever_u_nom():
 def test_a_hold_keeps_its_sense_and_forces_circulation():
     state, k = step(HOLDING, k=-1.0, unom=(0.2, 0.1))
     assert (state.hold, state.sign, k) == (True, 1, 1.0)
+
+
+# ---- the dwell before a hold starts ---------------------------------------------------
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.02, 0.05, 0.1])
+def test_a_hold_starts_once_its_condition_has_held_for_hold_dwell_seconds(dt):
+    """Counted in seconds of the observations' dt, whatever the control rate."""
+    cfg = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.5)
+    state = PolicyState()
+    n = round(cfg.hold_dwell / dt)
+    for _ in range(n - 1):
+        state, k = step(state, k=0.995, config=cfg, dt=dt)
+        assert (state.hold, k) == (False, 0.995)
+    state, k = step(state, k=0.995, config=cfg, dt=dt)
+    assert (state.hold, state.sign, state.pending, k) == (True, 1, 0.0, 0.995)
+
+
+def test_a_break_in_the_hold_condition_restarts_the_dwell():
+    # swap-16 s1: 45 of 59 holds were released by the clear way ahead (mechanism 7) a
+    # median 0.62 s after they began; a neighbour crossing the way for a moment is no
+    # reason to commit to going round it
+    cfg = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.5)
+    state = PolicyState()
+    for _ in range(20):
+        state, _ = step(state, k=0.995, config=cfg)
+    state, _ = step(state, k=0.995, ahead=True, config=cfg)  # the way clears for a step
+    assert (state.hold, state.pending) == (False, 0.0)
+    for _ in range(24):
+        state, _ = step(state, k=0.995, config=cfg)
+    assert not state.hold
+    assert step(state, k=0.995, config=cfg)[0].hold
+
+
+def test_while_a_hold_is_pending_the_sense_follows_u_nom():
+    # mechanism 2 still rules while not holding: u_cir never opposes u_nom
+    cfg = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.5)
+    state, _ = step(PolicyState(), k=0.995, unom=(0.2, 0.1), config=cfg)
+    assert (state.hold, state.sign) == (False, -1)
+
+
+def test_without_a_dwell_a_hold_starts_at_once_as_published():
+    assert step(PolicyState(), k=0.995, config=NO_DWELL)[0].hold
 
 
 # ---- release -------------------------------------------------------------------------
@@ -235,20 +293,40 @@ def test_when_no_input_meets_the_cbf_row_h_still_rises_at_a_quarter_of_the_best_
     assert np.all(np.abs(rec.u) <= params.input_bound + 1e-12)
 
 
-def test_the_climb_is_the_input_closest_to_u_nom_that_raises_h_at_that_rate():
-    params = FilterParams()
-    filt = SafetyFilter(params)
+def _uneven_room():
     ranges = np.full(360, 0.12, dtype=np.float32)
     ranges[:40] = 0.14  # an uneven room: grad h is not zero
-    rec = filt.step(ranges, (0.0, 0.0, 0.0), (1.0, 0.0))[1]
+    return ranges
+
+
+@settings(max_examples=60)
+@given(st.floats(-0.2, 0.2), st.floats(-0.2, 0.2))
+def test_the_climb_is_the_input_closest_to_the_previous_one_that_raises_h_at_that_rate(px, py):
+    params = FilterParams()
+    filt = SafetyFilter(params)
+    filt._prev_u = (px, py)
+    rec = filt.step(_uneven_room(), (0.0, 0.0, 0.0), (1.0, 0.0), dt=0.02)[1]
     gx, gy = rec.grad_h
     rate = DEFAULT_CONFIG.climb * params.input_bound * (abs(gx) + abs(gy))
-    # closest in the QP's cost: from rest (u_prev = 0) its target is u_nom / (1 + w)
-    w = params.smooth / STEP_PERIOD
-    target = tuple(rec.u_nom / (1.0 + w))
-    expected = solve_exact(target, [(gx, gy, rate)], box=params.input_bound)
+    expected = solve_exact((px, py), [(gx, gy, rate)], box=params.input_bound)
     assert rec.status == "climb"
     assert rec.u == pytest.approx(expected, abs=1e-6)
+    assert rec.grad_h @ rec.u >= rate - 1e-9
+
+
+def test_a_previous_input_that_raises_h_fast_enough_is_kept_in_the_climb():
+    """The published answer to an infeasible QP (keep the previous input), where it is
+    safe: no jump of the command from step to step while the robot climbs."""
+    params = FilterParams()
+    filt = SafetyFilter(params)
+    first = filt.step(_uneven_room(), (0.0, 0.0, 0.0), (1.0, 0.0), dt=0.02)[1]
+    assert first.status == "climb"
+    gx, gy = first.grad_h
+    prev = (math.copysign(params.input_bound, gx), math.copysign(params.input_bound, gy))
+    filt._prev_u = prev  # the steepest ascent: raises h faster than the climb rate
+    rec = filt.step(_uneven_room(), (0.0, 0.0, 0.0), (1.0, 0.0), dt=0.02)[1]
+    assert rec.status == "climb"
+    assert rec.u == pytest.approx(prev, abs=1e-9)
 
 
 # ---- the smoothness term of the QP's cost --------------------------------------------
