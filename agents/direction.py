@@ -25,7 +25,9 @@ is the ``ce-cbf`` replacement, as a pure step function on a small immutable stat
   Only progress (``d < d0 - min(eps_d, release_fraction d0)``, during the hold or
   after it) resets ``escapes``; a release by a clear way ahead does not.
 * **Start.** As published (``k_cir > 1 - eps_c``), but not while the way ahead is clear:
-  such a hold would end at the next step by the clear-way release (``d = d0``).
+  such a hold would end at the next step by the clear-way release (``d = d0``). With
+  ``hold_dwell`` > 0, only once that condition has held ``hold_dwell`` s without a break
+  (``PolicyState.pending``); until then the robot is free.
 
 Units: m, m/s, s; ``t`` and ``tie`` are dimensionless.
 """
@@ -65,6 +67,10 @@ class PolicyConfig:
         smooth: time constant (s) of the QP's smoothness term: the cost is
             ``|u - u_nom|^2 + (smooth / dt) |u - u_prev|^2`` (:mod:`agents.filter`);
             0 = the published cost.
+        hold_dwell: a hold starts only once its condition (``k_cir > 1 - eps_c``, the
+            way ahead not clear) has held this long (s, the steps' dt added up) without
+            a break; 0 = at once, as published (the default: 0.5 s halves swap-16 s1's
+            hold switches but loses doorway s1, docs/filter-history.md).
     """
 
     tie: float = 0.2

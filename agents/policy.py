@@ -24,8 +24,9 @@ Transitions (the event recorded on the step it happens):
 from               to              event: when
 =================  ==============  ===================================================
 free               hold / escape   ``hold``: k_cir_free > 1 - eps_c and the way ahead
-                                   is not clear (escape: after a stall, ``escapes``
-                                   odd turns the sense round)
+                                   is not clear (for ``hold_dwell`` s without a break,
+                                   when set; escape: after a stall, ``escapes`` odd
+                                   turns the sense round)
 hold / escape      free            ``progress``: d < d0 - min(eps_d, f d0);
                                    ``clear``: the way ahead is free and d <= d0;
                                    ``goal_in_view``: the goal is in sight
