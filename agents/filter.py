@@ -522,7 +522,10 @@ class SafetyFilter:
         # that rate needs. Projecting u_nom instead swung the answer from side to side
         # as grad h wobbled about -u_nom: 32 % of swap-16 s1's |d omega| (1.9 rad/s per
         # climb step; docs/filter-history.md, "Issue 13: where |d omega| comes from").
-        res = self._qp.solve(self._prev_u, grad, rate, None, k_sts)
+        # (With grad h exactly 0 no input changes h: u_nom, as before, so that rest is
+        # never kept there. Otherwise rate > 0 and the answer is never 0: it moves at least
+        # climb * bound, 0.05 m/s.)
+        res = self._qp.solve(self._prev_u if rate > 0.0 else unom, grad, rate, None, k_sts)
         iterations += res.iterations
         if res.feasible:
             return res, "climb", iterations, solver
