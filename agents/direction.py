@@ -25,7 +25,9 @@ is the ``ce-cbf`` replacement, as a pure step function on a small immutable stat
   Only progress (``d < d0 - min(eps_d, release_fraction d0)``, during the hold or
   after it) resets ``escapes``; a release by a clear way ahead does not.
 * **Start.** As published (``k_cir > 1 - eps_c``), but not while the way ahead is clear:
-  such a hold would end at the next step by the clear-way release (``d = d0``).
+  such a hold would end at the next step by the clear-way release (``d = d0``). With
+  ``hold_dwell`` > 0, only once that condition has held ``hold_dwell`` s without a break
+  (``PolicyState.pending``); until then the robot is free.
 
 Units: m, m/s, s; ``t`` and ``tie`` are dimensionless.
 """
@@ -65,6 +67,10 @@ class PolicyConfig:
         smooth: time constant (s) of the QP's smoothness term: the cost is
             ``|u - u_nom|^2 + (smooth / dt) |u - u_prev|^2`` (:mod:`agents.filter`);
             0 = the published cost.
+        hold_dwell: a hold starts only once its condition (``k_cir > 1 - eps_c``, the
+            way ahead not clear) has held this long (s, the steps' dt added up) without
+            a break; 0 = at once, as published (the default: 0.5 s halves swap-16 s1's
+            hold switches but loses doorway s1, docs/filter-history.md).
     """
 
     tie: float = 0.2
@@ -78,6 +84,7 @@ class PolicyConfig:
     yield_time: float = 3.0
     still_goal_tolerance: float = 0.1
     smooth: float = 0.0
+    hold_dwell: float = 0.0
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -94,6 +101,8 @@ class PolicyState(NamedTuple):
         stalled: time (s) since ``best`` last improved by ``progress``.
         escapes: holds ended by a stall since the robot last got eps_d (or
             ``release_fraction d0``) closer to its goal than where a hold began.
+        pending: time (s) the hold-start condition has held without a break, while
+            not holding (a hold starts once it reaches ``hold_dwell``).
     """
 
     hold: bool = False
@@ -102,6 +111,7 @@ class PolicyState(NamedTuple):
     best: float = math.nan
     stalled: float = 0.0
     escapes: int = 0
+    pending: float = 0.0
 
 
 def pick_sign(
@@ -190,12 +200,15 @@ def policy_step(
         if not released:
             return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
         state = PolicyState(False, d0, state.sign, escapes=escapes)
+    pending = 0.0
     if may_hold and k_cir_free > hold_threshold and not way_ahead_clear:
+        pending = state.pending + dt
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1
-        return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
+        if pending >= config.hold_dwell - 1e-9:
+            return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
-    return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
+    return PolicyState(False, state.d0, picked, escapes=escapes, pending=pending), k_cir_free
 
 
 def _closest_approach(
