@@ -90,6 +90,11 @@ def _load_osqp_solver() -> ModuleType:
 
 
 _osqp = _load_osqp_solver()
+# The extension's CSC constructor imports scipy.sparse the first time a problem is set up.
+# Import it with this module instead: set up inside a controller's first step, that
+# import (0.3 s on an idle machine, 2 s at load 10) ran past the agent's 1 s step
+# deadline, the first command became zero and lockstep runs stopped being reproducible.
+import scipy.sparse  # noqa: E402, F401
 
 #: Minimum slack (m/s) a row must be able to reach within the input box to count as feasible.
 FEASIBILITY_TOL = 1e-6

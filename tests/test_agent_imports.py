@@ -59,3 +59,26 @@ def test_osqps_own_wrapper_still_works_after_the_filter_loaded_its_solver():
         "assert sys.modules['osqp.ext_builtin'] is agents.qp._osqp"
     )
     assert "osqp.interface" in mods
+
+
+def test_a_built_in_controllers_first_step_imports_nothing():
+    # The agent times every step against its deadline (1 s): a module first imported
+    # inside a step (scipy.sparse took 2 s at load 10) turns the first command into zero
+    # and makes lockstep runs differ from one another.
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import dataclasses, json, sys\nfrom agents import registry\n"
+            "from agents.controller import Observation\n"
+            "c = registry.build('ce-cbf', {})\nc.reset(seed=0)\n"
+            "obs = Observation.example()\nranges = obs.ranges.copy()\nranges[:30] = 0.3\n"
+            "before = set(sys.modules)\n"
+            "c.step(dataclasses.replace(obs, ranges=ranges))\n"
+            "print(json.dumps(sorted(set(sys.modules) - before)))",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert json.loads(out.stdout.splitlines()[-1]) == []
