@@ -84,6 +84,24 @@ def static_map_msg(scenario: Scenario, stamp_s: float) -> StaticMap:
     )
 
 
+def scan_encoders(scenario: Scenario) -> list[ScanEncoder]:
+    """One scan encoder per robot of ``scenario`` (in its robot order), for its LiDAR:
+    ``rays`` rays over a full turn from angle 0, ranges up to ``range`` (m). Their bytes
+    are those of ``encode(scan_msg(...))``, built without message objects."""
+    lidar = scenario.lidar
+    return [
+        ScanEncoder(
+            n,
+            angle_min=0.0,
+            angle_increment=2.0 * math.pi / lidar.rays,
+            range_min=0.0,
+            range_max=lidar.range,
+            scan_time=lidar.period,
+        )
+        for n in scenario.robot_names()
+    ]
+
+
 def _stamp_key(t: Time) -> tuple[int, int]:
     return (t.sec, t.nanosec)
 
@@ -194,19 +212,8 @@ class WorldNode:
         self._latency: list[float] = []
         self.wall_s = 0.0
         self.loop_s = 0.0
-        lidar = scenario.lidar
         # Encoded without message objects: bytes as encode(scan_msg(...)), encode(pose_msg(...)).
-        self._scan_enc = [
-            ScanEncoder(
-                n,
-                angle_min=0.0,
-                angle_increment=2.0 * math.pi / lidar.rays,
-                range_min=0.0,
-                range_max=lidar.range,
-                scan_time=lidar.period,
-            )
-            for n in self.names
-        ]
+        self._scan_enc = scan_encoders(scenario)
         self._pose_enc = PoseEncoder("world")
 
     # ---- inputs ---------------------------------------------------------------------

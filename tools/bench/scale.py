@@ -77,19 +77,30 @@ def process_private_mib(pid: int) -> float | None:
     return kib / 1024.0
 
 
-def process_switches(pid: int) -> int | None:
-    """Context switches (voluntary + involuntary) of all of ``pid``'s live threads so far,
-    or None when it is gone: each one is a thread going to sleep or being preempted."""
-    total = 0
+def _thread_files(pid: int, name: str) -> list[str] | None:
+    """The text of ``/proc/<pid>/task/<tid>/<name>`` of each of ``pid``'s live threads
+    (threads that end meanwhile are left out), or None when the process is gone."""
     try:
         tasks = os.listdir(f"/proc/{pid}/task")
     except OSError:
         return None
+    texts = []
     for tid in tasks:
         try:
-            text = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+            texts.append(Path(f"/proc/{pid}/task/{tid}/{name}").read_text())
         except OSError:
             continue  # the thread ended meanwhile
+    return texts
+
+
+def process_switches(pid: int) -> int | None:
+    """Context switches (voluntary + involuntary) of all of ``pid``'s live threads so far,
+    or None when it is gone: each one is a thread going to sleep or being preempted."""
+    texts = _thread_files(pid, "status")
+    if texts is None:
+        return None
+    total = 0
+    for text in texts:
         for line in text.splitlines():
             if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
                 total += int(line.split()[1])
@@ -101,15 +112,7 @@ def thread_cpu_s(pid: int) -> dict[str, float]:
     thread name with its digits dropped (``rx-0`` and ``rx-1`` count as ``rx-``); empty
     when the process is gone."""
     out: dict[str, float] = {}
-    try:
-        tasks = os.listdir(f"/proc/{pid}/task")
-    except OSError:
-        return out
-    for tid in tasks:
-        try:
-            text = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
-        except OSError:
-            continue  # the thread ended meanwhile
+    for text in _thread_files(pid, "stat") or []:
         name = text[text.index("(") + 1 : text.rindex(")")].rstrip("0123456789")
         fields = text.rsplit(")", 1)[1].split()
         out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / _TICK

@@ -68,23 +68,13 @@ def bench_scenario(robots: int) -> Scenario:
 def time_steps(robots: int, *, steps: int, warmup: int) -> dict[str, np.ndarray]:
     """Per-step times (ms), shape (steps,) each: wall ``total`` = ``physics`` (Sim.step)
     + ``scans`` + ``encode``, and CPU ``cpu_physics``, ``cpu_scans``, ``cpu_encode``."""
-    from schemas.fastenc import PoseEncoder, ScanEncoder
+    from schemas.fastenc import PoseEncoder
     from schemas.messages import Time
+    from world.node import scan_encoders
 
     scenario = bench_scenario(robots)
     sim = Sim(scenario)
-    lidar = scenario.lidar
-    scan_enc = [
-        ScanEncoder(
-            n,
-            angle_min=0.0,
-            angle_increment=2.0 * math.pi / lidar.rays,
-            range_min=0.0,
-            range_max=lidar.range,
-            scan_time=lidar.period,
-        )
-        for n in scenario.robot_names()
-    ]
+    scan_enc = scan_encoders(scenario)  # the world's own: the same bytes per robot
     pose_enc = PoseEncoder("world")
     phase = np.arange(robots, dtype=float)
     names = ("physics", "scans", "encode")
