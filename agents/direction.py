@@ -71,6 +71,13 @@ class PolicyConfig:
             way ahead not clear) has held this long (s, the steps' dt added up) without
             a break; 0 = at once, as published (the default: 0.5 s halves swap-16 s1's
             hold switches but loses doorway s1, docs/filter-history.md).
+        resume_time: a hold that starts within this long (s) after a hold was ended by
+            the clear way ahead resumes that hold's ``d0`` if it was farther from the
+            goal (``d0 = max(d, d0_last)``): the two are one encounter. Under an
+            angular acceleration limit the robot is still turning the last hold's way
+            when the next one starts, so a ``d0`` taken there lies behind where the
+            robot will be, and no clear way ends that hold (docs/filter-history.md,
+            "the head-on corridor under the Burger limits"). 0 = off.
     """
 
     tie: float = 0.2
@@ -85,6 +92,7 @@ class PolicyConfig:
     still_goal_tolerance: float = 0.1
     smooth: float = 0.0
     hold_dwell: float = 0.0
+    resume_time: float = 1.0
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -103,6 +111,8 @@ class PolicyState(NamedTuple):
             ``release_fraction d0``) closer to its goal than where a hold began.
         pending: time (s) the hold-start condition has held without a break, while
             not holding (a hold starts once it reaches ``hold_dwell``).
+        since_clear: time (s) since a hold was last ended by the clear way ahead
+            (inf: none since the last hold of another ending); ``d0`` is that hold's.
     """
 
     hold: bool = False
@@ -112,6 +122,7 @@ class PolicyState(NamedTuple):
     stalled: float = 0.0
     escapes: int = 0
     pending: float = 0.0
+    since_clear: float = math.inf
 
 
 def pick_sign(
@@ -194,21 +205,32 @@ def policy_step(
         if progressed:
             escapes = 0
         best, stalled = _closest_approach(state, d, dt, config.progress)
-        if not released and stalled > config.stall * 2.0**escapes:
+        stall_ended = not released and stalled > config.stall * 2.0**escapes
+        if stall_ended:
             released = True
             escapes += 1
         if not released:
             return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
-        state = PolicyState(False, d0, state.sign, escapes=escapes)
+        # Ended by the clear way ahead (not by progress, not by a stall): a hold that
+        # starts again within resume_time s resumes this one's d0.
+        since_clear = math.inf if progressed or stall_ended else 0.0
+        state = PolicyState(False, d0, state.sign, escapes=escapes, since_clear=since_clear)
+    else:
+        since_clear = state.since_clear + dt
     pending = 0.0
     if may_hold and k_cir_free > hold_threshold and not way_ahead_clear:
         pending = state.pending + dt
         # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
         sign = -1 if escapes % 2 else 1
         if pending >= config.hold_dwell - 1e-9:
-            return PolicyState(True, d, sign, d, 0.0, escapes), k_cir_free
+            d0 = d
+            if since_clear < config.resume_time and state.d0 > d:
+                d0 = state.d0
+            return PolicyState(True, d0, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
-    return PolicyState(False, state.d0, picked, escapes=escapes, pending=pending), k_cir_free
+    return PolicyState(
+        False, state.d0, picked, escapes=escapes, pending=pending, since_clear=since_clear
+    ), k_cir_free
 
 
 def _closest_approach(

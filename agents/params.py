@@ -67,7 +67,8 @@ class FilterParams:
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
             dropped and a circular median over ``k`` rays.
         tie, stall, progress, release_fraction, sight_margin, climb, still_distance,
-            still_time, yield_time, still_goal_tolerance, smooth: the ``ce-cbf`` policy's
+            still_time, yield_time, still_goal_tolerance, smooth, hold_dwell, resume_time: the
+            ``ce-cbf`` policy's
             numbers (:class:`agents.direction.PolicyConfig`, which holds their
             defaults and meaning; :attr:`policy`); the other variants ignore them.
     """
@@ -101,6 +102,7 @@ class FilterParams:
     still_goal_tolerance: float = _POLICY.still_goal_tolerance
     smooth: float = _POLICY.smooth
     hold_dwell: float = _POLICY.hold_dwell
+    resume_time: float = _POLICY.resume_time
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -212,6 +214,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "still_goal_tolerance": (0.0, math.inf, True, False),
     "smooth": (0.0, math.inf, True, False),
     "hold_dwell": (0.0, math.inf, True, False),
+    "resume_time": (0.0, math.inf, True, False),
 }
 #: The fields of FilterParams that make its :attr:`FilterParams.policy`.
 _POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))

@@ -18,11 +18,22 @@ from tools.suite.families import generate
 
 
 def run(
-    family: str, seed: int, variant: str, *, seed_of: Callable[[str], int] = robot_seed
+    family: str,
+    seed: int,
+    variant: str,
+    *,
+    seed_of: Callable[[str], int] = robot_seed,
+    actuator: str | None = None,
+    sets: dict[str, float] | None = None,
 ) -> dict[str, object]:
     """Scenario ``seed`` of ``family`` in process, each robot's controller seeded
-    ``seed_of(name)`` (the agent process: ``robot_seed(name)``); the world's summary."""
-    scenario, _ = with_controllers(generate(family, seed), variant=variant)
+    ``seed_of(name)`` (the agent process: ``robot_seed(name)``), every robot with the
+    actuator model ``actuator`` (None: the scene's, ideal) and the filter parameters
+    ``sets``; the world's summary."""
+    scenario = generate(family, seed)
+    if actuator is not None:
+        scenario = scenario.with_overrides(actuator={"model": actuator})
+    scenario, _ = with_controllers(scenario, variant=variant, sets=sets)
     summary = run_local(scenario, seeds={n: seed_of(n) for n in scenario.robot_names()})
     summary["min_clearance"] = min(r["min_clearance"] for r in summary["robots"])
     return summary
@@ -62,3 +73,20 @@ def test_the_default_filter_escapes_the_paper_trap_as_fast_as_the_published_one(
     assert summary["contacts"] == 0
     # published: 28.8-29.2 s; ce-cbf-paper here 30.4 s (the input bounds hold in free space)
     assert summary["all_reached_at"] is not None and summary["all_reached_at"] < 31.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_under_the_burger_limits_the_corridor_robots_pass(seed):
+    # 3.2 rad/s^2: a re-hold began while the robot still turned the last hold's way;
+    # with its own d0 no clear way ended it, and both robots backed into their rooms
+    summary = run("corridor-headon", seed, "ce-cbf", actuator="turtlebot3-burger")
+    assert summary["all_reached_at"] is not None
+    assert summary["contacts"] == 0
+    assert summary["min_clearance"] >= 0.0
+
+
+def test_under_the_burger_limits_without_resumed_holds_the_corridor_robots_livelock():
+    summary = run(
+        "corridor-headon", 0, "ce-cbf", actuator="turtlebot3-burger", sets={"resume_time": 0.0}
+    )
+    assert summary["all_reached_at"] is None
