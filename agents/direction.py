@@ -77,7 +77,9 @@ class PolicyConfig:
             angular acceleration limit the robot is still turning the last hold's way
             when the next one starts, so a ``d0`` taken there lies behind where the
             robot will be, and no clear way ends that hold (docs/filter-history.md,
-            "the head-on corridor under the Burger limits"). 0 = off.
+            "the head-on corridor under the Burger limits"). 0 = off (the default: at
+            1 s corridor-headon passes under the Burger limits, but the ideal world
+            loses corridor-headon s1 and mixed s0).
     """
 
     tie: float = 0.2
@@ -92,7 +94,7 @@ class PolicyConfig:
     still_goal_tolerance: float = 0.1
     smooth: float = 0.0
     hold_dwell: float = 0.0
-    resume_time: float = 1.0
+    resume_time: float = 0.0
 
 
 DEFAULT_CONFIG = PolicyConfig()

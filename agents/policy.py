@@ -26,9 +26,10 @@ from               to              event: when
 free               hold / escape   ``hold``: k_cir_free > 1 - eps_c and the way ahead
                                    is not clear (for ``hold_dwell`` s without a break,
                                    when set; escape: after a stall, ``escapes`` odd
-                                   turns the sense round; d0 = d, or the last
-                                   hold's if farther and it ended by ``clear``
-                                   under ``resume_time`` s ago)
+                                   turns the sense round; d0 = d, or with
+                                   ``resume_time`` > 0 the last hold's if farther
+                                   and it ended by ``clear`` under
+                                   ``resume_time`` s ago)
 hold / escape      free            ``progress``: d < d0 - min(eps_d, f d0);
                                    ``clear``: the way ahead is free and d <= d0;
                                    ``goal_in_view``: the goal is in sight

@@ -76,17 +76,19 @@ def test_the_default_filter_escapes_the_paper_trap_as_fast_as_the_published_one(
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_under_the_burger_limits_the_corridor_robots_pass(seed):
+def test_under_the_burger_limits_the_corridor_robots_pass_with_resumed_holds(seed):
     # 3.2 rad/s^2: a re-hold began while the robot still turned the last hold's way;
     # with its own d0 no clear way ended it, and both robots backed into their rooms
-    summary = run("corridor-headon", seed, "ce-cbf", actuator="turtlebot3-burger")
+    summary = run(
+        "corridor-headon", seed, "ce-cbf", actuator="turtlebot3-burger", sets={"resume_time": 1.0}
+    )
     assert summary["all_reached_at"] is not None
     assert summary["contacts"] == 0
     assert summary["min_clearance"] >= 0.0
 
 
-def test_under_the_burger_limits_without_resumed_holds_the_corridor_robots_livelock():
-    summary = run(
-        "corridor-headon", 0, "ce-cbf", actuator="turtlebot3-burger", sets={"resume_time": 0.0}
-    )
+def test_under_the_burger_limits_the_default_corridor_robots_livelock():
+    # what still fails (docs/filter.md): resume_time is off by default, as at 1 s the
+    # ideal world loses corridor-headon s1 and mixed s0
+    summary = run("corridor-headon", 0, "ce-cbf", actuator="turtlebot3-burger")
     assert summary["all_reached_at"] is None

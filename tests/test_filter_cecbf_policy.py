@@ -390,14 +390,19 @@ def test_the_other_variants_keep_the_published_rules(variant):
     assert not filt.spec.policy
 
 
-def _clear_release_then_hold(wait: float, d_hold: float):
+RESUME = dataclasses.replace(NO_DWELL, resume_time=1.0)
+
+
+def _clear_release_then_hold(wait: float, d_hold: float, config=RESUME):
     """A hold begun at d0 = 1.0, ended by the clear way ahead at d = 0.99, then a hold
     that starts again at ``d_hold`` after ``wait`` s of free steps."""
-    state, _ = step(PolicyState(True, 1.0, 1, 1.0, 0.0, 0), k=-1.0, d=0.99, ahead=True)
+    state, _ = step(
+        PolicyState(True, 1.0, 1, 1.0, 0.0, 0), k=-1.0, d=0.99, ahead=True, config=config
+    )
     assert not state.hold
     for _ in range(round(wait / STEP)):
-        state, _ = step(state, k=0.0, d=0.99)
-    state, _ = step(state, k=0.995, d=d_hold)
+        state, _ = step(state, k=0.0, d=0.99, config=config)
+    state, _ = step(state, k=0.995, d=d_hold, config=config)
     assert state.hold
     return state
 
@@ -411,10 +416,10 @@ def test_a_hold_that_starts_again_soon_after_a_clear_release_resumes_its_d0():
     state = _clear_release_then_hold(0.3, 0.95)
     assert state.d0 == 1.0
     # 3 cm back from where it began, the clear way ahead ends it (d <= d0 = 1.0) ...
-    assert not step(state, k=-1.0, d=0.98, ahead=True)[0].hold
+    assert not step(state, k=-1.0, d=0.98, ahead=True, config=RESUME)[0].hold
     # ... which a hold with d0 = 0.95 would not
     fresh = state._replace(d0=0.95)
-    assert step(fresh, k=-1.0, d=0.98, ahead=True)[0].hold
+    assert step(fresh, k=-1.0, d=0.98, ahead=True, config=RESUME)[0].hold
 
 
 def test_a_resumed_hold_never_moves_d0_closer_to_the_goal():
@@ -422,23 +427,22 @@ def test_a_resumed_hold_never_moves_d0_closer_to_the_goal():
 
 
 def test_a_hold_that_starts_later_than_resume_time_after_a_clear_release_is_new():
-    assert _clear_release_then_hold(DEFAULT_CONFIG.resume_time + 0.1, 0.95).d0 == 0.95
+    assert _clear_release_then_hold(RESUME.resume_time + 0.1, 0.95).d0 == 0.95
 
 
 def test_a_hold_after_a_stall_or_after_progress_does_not_resume_the_last_d0():
-    stalled = PolicyState(True, 1.0, 1, 1.0, NO_DWELL.stall + 1.0, 0)
-    state, _ = step(stalled, k=0.0, d=0.98)
+    stalled = PolicyState(True, 1.0, 1, 1.0, RESUME.stall + 1.0, 0)
+    state, _ = step(stalled, k=0.0, d=0.98, config=RESUME)
     assert (state.hold, state.escapes) == (False, 1)
-    state, _ = step(state, k=0.995, d=0.97)
+    state, _ = step(state, k=0.995, d=0.97, config=RESUME)
     assert (state.hold, state.d0) == (True, 0.97)
-    state, _ = step(PolicyState(True, 1.0, 1, 1.0, 0.0, 0), k=0.0, d=0.6)  # progress
+    progress = PolicyState(True, 1.0, 1, 1.0, 0.0, 0)
+    state, _ = step(progress, k=0.0, d=0.6, config=RESUME)
     assert not state.hold
-    state, _ = step(state, k=0.995, d=0.61)
+    state, _ = step(state, k=0.995, d=0.61, config=RESUME)
     assert (state.hold, state.d0) == (True, 0.61)
 
 
-def test_resume_time_zero_restarts_every_hold_at_the_current_distance():
-    cfg = dataclasses.replace(NO_DWELL, resume_time=0.0)
-    state, _ = step(PolicyState(True, 1.0, 1, 1.0, 0.0, 0), k=-1.0, d=0.99, ahead=True, config=cfg)
-    state, _ = step(state, k=0.995, d=0.95, config=cfg)
-    assert (state.hold, state.d0) == (True, 0.95)
+def test_by_default_every_hold_starts_at_the_current_distance_as_published():
+    assert DEFAULT_CONFIG.resume_time == 0.0
+    assert _clear_release_then_hold(0.02, 0.95, config=NO_DWELL).d0 == 0.95
