@@ -12,9 +12,11 @@ import sys
 HEAVY = ("scipy", "jinja2", "matplotlib", "mcap", "viser", "pymunk")
 
 
-def _modules_after(code: str) -> set[str]:
+def _modules_after(code: str, modules: str = "sys.modules") -> set[str]:
+    """The module names ``modules`` (an expression over ``sys.modules`` and ``code``'s
+    names) holds after ``code`` ran in a fresh interpreter."""
     out = subprocess.run(
-        [sys.executable, "-c", f"{code}\nimport sys, json\nprint(json.dumps(sorted(sys.modules)))"],
+        [sys.executable, "-c", f"import sys, json\n{code}\nprint(json.dumps(sorted({modules})))"],
         capture_output=True,
         text=True,
         check=True,
@@ -65,20 +67,14 @@ def test_a_built_in_controllers_first_step_imports_nothing():
     # The agent times every step against its deadline (1 s): a module first imported
     # inside a step (scipy.sparse took 2 s at load 10) turns the first command into zero
     # and makes lockstep runs differ from one another.
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            "import dataclasses, json, sys\nfrom agents import registry\n"
-            "from agents.controller import Observation\n"
-            "c = registry.build('ce-cbf', {})\nc.reset(seed=0)\n"
-            "obs = Observation.example()\nranges = obs.ranges.copy()\nranges[:30] = 0.3\n"
-            "before = set(sys.modules)\n"
-            "c.step(dataclasses.replace(obs, ranges=ranges))\n"
-            "print(json.dumps(sorted(set(sys.modules) - before)))",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
+    new = _modules_after(
+        "import dataclasses, sys\nfrom agents import registry\n"
+        "from agents.controller import Observation\n"
+        "c = registry.build('ce-cbf', {})\nc.reset(seed=0)\n"
+        "obs = Observation.example()\nranges = obs.ranges.copy()\nranges[:30] = 0.3\n"
+        "before = set(sys.modules)\n"
+        "c.step(dataclasses.replace(obs, ranges=ranges))",
+        modules="set(sys.modules) - before",
     )
-    assert json.loads(out.stdout.splitlines()[-1]) == []
+    assert new == set()
+

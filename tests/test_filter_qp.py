@@ -49,13 +49,19 @@ def test_feasible_answers_satisfy_every_constraint(qps, problem):
             assert abs(res.ux) <= B and abs(res.uy) <= B
 
 
+def _circulation(g: tuple[float, float], with_cir: bool) -> tuple[float, float] | None:
+    """As in the filter, u_cir is grad h turned by 90 degrees (None: no circulation row,
+    also when grad h is too short to turn)."""
+    norm = math.hypot(*g)
+    return (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+
+
 @settings(max_examples=300, deadline=None)
 @given(problems, st.booleans())
 def test_osqp_and_exact_backends_give_the_same_answer(qps, problem, with_cir):
     """As in the filter, u_cir is grad h turned by 90 degrees."""
     unom, g, rhs, _, k_sts = problem
-    norm = math.hypot(*g)
-    cir = (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+    cir = _circulation(g, with_cir)
     a, b = (qp.solve(unom, g, rhs, cir, k_sts) for qp in qps)
     assert a.feasible == b.feasible
     if a.feasible:
@@ -68,8 +74,7 @@ def test_osqp_and_exact_backends_give_the_same_answer(qps, problem, with_cir):
 def test_answers_osqp_delivers_itself_are_exact_to_rounding(qps, problem, with_cir):
     """OSQP answers are polished and KKT-certified, so they match the exact solver closely."""
     unom, g, rhs, _, k_sts = problem
-    norm = math.hypot(*g)
-    cir = (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+    cir = _circulation(g, with_cir)
     a, b = (qp.solve(unom, g, rhs, cir, k_sts) for qp in qps)
     if a.solver == "osqp":
         assert a.feasible and b.feasible
@@ -104,8 +109,7 @@ def test_a_problem_whose_clipped_nominal_input_meets_every_row_needs_no_solver()
 @given(problems, st.booleans())
 def test_the_box_answer_is_the_exact_solvers(qps, problem, with_cir):
     unom, g, rhs, _, k_sts = problem
-    norm = math.hypot(*g)
-    cir = (-g[1] / norm, g[0] / norm) if with_cir and norm > 1e-3 else None
+    cir = _circulation(g, with_cir)
     a = qps[0].solve(unom, g, rhs, cir, k_sts)
     if a.solver == "box":
         b = solve_exact(unom, [(*g, rhs)] + ([(*cir, k_sts)] if cir else []), box=B)
