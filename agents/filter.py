@@ -188,6 +188,8 @@ class SafetyFilter:
         self._b = params.b
         self.policy_config = params.policy
         self.policy = Policy(int(seed), self.policy_config)
+        # the straight-way test's clearance (m): body radius plus margin
+        self._reach = params.robot_radius + self.policy_config.sight_margin
         self._scan_window = params.scan_window  # 1: raw scans (the published algorithm)
         self._scan_reader = (
             FilteredScanReader(
@@ -301,35 +303,28 @@ class SafetyFilter:
         dist: float,
         unom: tuple[float, float],
         grad: tuple[float, float],
-        directions: np.ndarray,
-        ranges: np.ndarray,
-        *,
+        returns: np.ndarray,
         robot: tuple[float, float],
-        origin: tuple[float, float],
-        goal: tuple[float, float],
+        start: complex,
+        goal: complex,
     ) -> float:
         """The ce-cbf policy (:mod:`agents.direction`, :mod:`agents.standstill`): the
         k_cir to use; updates the policy, standstill and hold state.
 
-        ``directions`` (M,) complex world-frame unit vectors and ``ranges`` (M,) (m) of
-        the returns, from the scan ``origin``; ``robot`` centre and ``goal`` in m.
+        ``returns`` (M,) complex positions ``x + i y`` (m) of the returns relative to the
+        scan origin; ``start`` (the robot centre) and ``goal`` in that frame (m);
+        ``robot`` the centre in the world frame (m).
         """
-        p, cfg = self.params, self.policy_config
-        (rx, ry), (ox, oy) = robot, origin
+        p = self.params
+        policy = self.policy
         # The straight way to the goal, as far as the LiDAR sees it: needed while
         # holding (release), with the goal within range or when a hold would start
-        # (no hold while it is clear); ~9 us.
-        reach = p.robot_radius + cfg.sight_margin
-        goal_near = dist + reach <= self.max_range
-        ahead = (self.policy.state.hold or goal_near or k_free > p.hold_threshold) and way_is_clear(
-            directions * ranges,
-            complex(rx - ox, ry - oy),
-            complex(goal[0] - ox, goal[1] - oy),
-            clearance=reach,
-            max_range=self.max_range,
-            partial=True,
+        # (no hold while it is clear).
+        goal_near = dist + self._reach <= self.max_range
+        ahead = (policy.state.hold or goal_near or k_free > p.hold_threshold) and way_is_clear(
+            returns, start, goal, clearance=self._reach, max_range=self.max_range, partial=True
         )
-        out = self.policy.step(
+        out = policy.step(
             k_cir_free=k_free,
             goal_distance=dist,
             unom=unom,
@@ -342,7 +337,9 @@ class SafetyFilter:
             way_ahead_clear=ahead,
         )
         self._event = out.event
-        self.hold_state = HoldState(self.policy.state.hold, self.policy.state.d0)
+        state = policy.state
+        if state.hold != self.hold_state.hold or state.d0 != self.hold_state.d0:
+            self.hold_state = HoldState(state.hold, state.d0)  # ~0.4 us: only on a change
         return out.k_cir
 
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
@@ -470,8 +467,9 @@ class SafetyFilter:
         k_free = circulation_coefficient(unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b)
         if spec.policy:
             k_cir = self._policy_step(
-                k_free, dist, unom, (ghx, ghy), directions, reading.ranges,
-                robot=(px, py), origin=(sx, sy), goal=goal,
+                k_free, dist, unom, (ghx, ghy),
+                self._gp.returns,  # directions * ranges, from the GP's own buffer
+                (px, py), complex(px - sx, py - sy), complex(goal[0] - sx, goal[1] - sy),
             )  # fmt: skip
             theta_cir = self.policy.state.sign * (math.pi / 2.0)
         else:

@@ -28,6 +28,9 @@ except ImportError:  # pragma: no cover - other NumPy layouts
 #: GP training target of every kept point, about the prior mean 1 (label -1).
 TARGET = -2.0
 
+#: no return positions (complex, m): :attr:`LidarSafety.returns` before a call with returns
+_NO_RETURNS = np.zeros(0, dtype=np.complex128)
+
 
 def pairwise_sq_distances(points: np.ndarray) -> np.ndarray:
     """Squared distances (m^2), shape (M, M), between the rows of ``points`` (M, 2).
@@ -294,6 +297,8 @@ class LidarSafety:
         # views into the buffers, made once per size: slicing costs as much as the math
         self._views_m: dict[int, tuple] = {}
         self._views_n: dict[int, tuple] = {}
+        #: the last :meth:`from_rays` call's return positions (see there)
+        self.returns: np.ndarray = _NO_RETURNS
 
     def __call__(
         self, points: np.ndarray, sq_norms: np.ndarray, qx: float, qy: float
@@ -326,12 +331,18 @@ class LidarSafety:
                 world-frame angle a, in ray order.
             ranges: (M,) ranges (m), float64 or float32 (the sums are float64 anyway).
             qx, qy: the query point (m), relative to the scan origin.
+
+        Also sets :attr:`returns`, ``directions * ranges`` bit for bit: (M,) complex
+        positions ``x + i y`` (m) of the returns relative to the scan origin, a view into
+        a buffer the next call overwrites (the filter's straight-way test reads it
+        instead of computing the product again).
         """
         m = self._check(len(ranges))
         if m == 0:
+            self.returns = _NO_RETURNS
             return self._nothing()
         views = self._views_m.get(m) or self._make_views_m(m)
-        np.multiply(directions, ranges, out=views[0])
+        self.returns = np.multiply(directions, ranges, out=views[0])
         np.multiply(ranges, ranges, out=views[1], dtype=np.float64)
         return self._evaluate(m, qx, qy)
 

@@ -49,16 +49,24 @@ def way_is_clear(
         length = seen
     if len(returns) == 0:
         return True
-    rel = returns - start
+    # On (M,) arrays of M ~ 50 returns each NumPy call costs ~0.5-1 us whatever it
+    # computes: the steps below are the fewest calls found for these exact numbers.
     if length == 0.0:
-        return bool(_min(np.abs(rel)) > clearance)
-    # Coordinates along the segment (s, in m) and across it (n, in m).
-    along = rel * (seg.conjugate() / length)
+        return bool(_min(np.abs(returns - start)) > clearance)
+    # Coordinates along the segment (real part, s in m) and across it (imaginary, n in m).
+    w = seg.conjugate() / length
+    if start:
+        along = returns - start
+        along *= w
+    else:  # the scan taken at the robot's centre (every step of a local run): returns - 0
+        # is returns, one call saved
+        along = returns * w
+    s = along.real
     # s clipped to [0, length]: np.clip's values, without its ~3 us of Python-level work
-    s = _max(along.real, 0.0)
-    _lower(s, length, out=s)
-    dist = np.abs(along - s)
-    return bool(_min(dist) > clearance)
+    clipped = _max(s, 0.0)
+    _lower(clipped, length, out=clipped)
+    s -= clipped  # along - clipped: imaginary parts unchanged (n - 0.0 is n)
+    return bool(_min(np.abs(along)) > clearance)
 
 
 _min = np.minimum.reduce
