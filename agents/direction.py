@@ -235,6 +235,21 @@ def policy_step(
     ), k_cir_free
 
 
+def way_ahead_matters(
+    state: PolicyState, *, k_cir_free: float, goal_distance: float, hold_threshold: float
+) -> bool:
+    """Whether the answer of :func:`policy_step` from ``state`` can depend on its
+    ``way_ahead_clear`` argument.
+
+    It can when a hold could start (``k_cir_free > hold_threshold``: no hold while the
+    way ahead is clear) or end by a clear way ahead (a hold, with ``d <= d0``); otherwise
+    the answer is the same for either value, and the caller can skip the test
+    (:func:`agents.line_of_sight.way_is_clear`, ~6 us; skipped on about half the steps
+    that would run it while holding). ``goal_in_view`` is read whenever it is True.
+    """
+    return k_cir_free > hold_threshold or (state.hold and goal_distance <= state.d0)
+
+
 def _closest_approach(
     state: PolicyState, d: float, dt: float, progress: float
 ) -> tuple[float, float]:

@@ -45,6 +45,7 @@ from agents.circulation import (
     start_hold,
     status_bound,
 )
+from agents.direction import way_ahead_matters
 from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
@@ -317,11 +318,13 @@ class SafetyFilter:
         """
         p = self.params
         policy = self.policy
-        # The straight way to the goal, as far as the LiDAR sees it: needed while
-        # holding (release), with the goal within range or when a hold would start
-        # (no hold while it is clear).
+        # The straight way to the goal, as far as the LiDAR sees it: tested with the goal
+        # within range (is it in view?) and when the policy reads it.
         goal_near = dist + self._reach <= self.max_range
-        ahead = (policy.state.hold or goal_near or k_free > p.hold_threshold) and way_is_clear(
+        wanted = goal_near or way_ahead_matters(
+            policy.state, k_cir_free=k_free, goal_distance=dist, hold_threshold=p.hold_threshold
+        )
+        ahead = wanted and way_is_clear(
             returns, start, goal, clearance=self._reach, max_range=self.max_range, partial=True
         )
         out = policy.step(

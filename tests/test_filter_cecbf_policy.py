@@ -9,7 +9,13 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from agents.circulation import circulation_direction
-from agents.direction import DEFAULT_CONFIG, PolicyState, pick_sign, policy_step
+from agents.direction import (
+    DEFAULT_CONFIG,
+    PolicyState,
+    pick_sign,
+    policy_step,
+    way_ahead_matters,
+)
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
 from agents.qp import solve_exact
@@ -446,3 +452,56 @@ def test_a_hold_after_a_stall_or_after_progress_does_not_resume_the_last_d0():
 def test_by_default_every_hold_starts_at_the_current_distance_as_published():
     assert DEFAULT_CONFIG.resume_time == 0.0
     assert _clear_release_then_hold(0.02, 0.95, config=NO_DWELL).d0 == 0.95
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    hold=st.booleans(),
+    d0=st.floats(0.0, 2.0),
+    sign=st.sampled_from((-1, 1)),
+    best=st.floats(0.0, 2.0),
+    stalled=st.floats(0.0, 40.0),
+    escapes=st.integers(0, 3),
+    pending=st.floats(0.0, 1.0),
+    since_clear=st.floats(0.0, 2.0),
+    k=st.floats(-1.0, 1.0),
+    d=st.floats(0.0, 2.0),
+    may_hold=st.booleans(),
+    may_release=st.booleans(),
+)
+def test_the_way_ahead_is_not_read_where_way_ahead_matters_says_so(
+    hold, d0, sign, best, stalled, escapes, pending, since_clear, k, d, may_hold, may_release
+):
+    # the filter skips the straight-way test where this says it cannot matter
+    state = PolicyState(hold, d0, sign, best, stalled, escapes, pending, since_clear)
+    config = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.04, resume_time=1.0)
+    assume(not way_ahead_matters(state, k_cir_free=k, goal_distance=d, hold_threshold=0.99))
+    answers = [
+        policy_step(
+            state,
+            k_cir_free=k,
+            goal_distance=d,
+            unom=(0.2, 0.05),
+            grad=(-1.0, 0.1),
+            dt=STEP,
+            hold_release=0.3,
+            hold_threshold=0.99,
+            way_ahead_clear=clear,
+            config=config,
+            may_hold=may_hold,
+            may_release=may_release,
+        )
+        for clear in (False, True)
+    ]
+    assert repr(answers[0]) == repr(answers[1])  # repr: NaN d0 compares equal to itself
+
+
+def test_way_ahead_matters_where_a_hold_starts_or_ends_by_a_clear_way():
+    free = PolicyState()
+    assert way_ahead_matters(free, k_cir_free=1.0, goal_distance=1.0, hold_threshold=0.99)
+    assert not way_ahead_matters(free, k_cir_free=0.5, goal_distance=1.0, hold_threshold=0.99)
+    assert way_ahead_matters(HOLDING, k_cir_free=0.5, goal_distance=1.0, hold_threshold=0.99)
+    assert not way_ahead_matters(HOLDING, k_cir_free=0.5, goal_distance=1.1, hold_threshold=0.99)
+    # and the rule it stands for: a clear way ends this hold at d = d0, not at d > d0
+    assert not step(HOLDING, k=0.5, d=1.0, ahead=True)[0].hold
+    assert step(HOLDING, k=0.5, d=1.1, ahead=True)[0].hold
