@@ -199,7 +199,7 @@ def policy_step(
     if escapes and not state.hold and progressed:
         escapes = 0
     if goal_in_view:
-        picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
+        picked = pick_sign(unom[0], unom[1], grad[0], grad[1], tie=config.tie, current=state.sign)
         return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
         d0 = state.d0
@@ -229,9 +229,11 @@ def policy_step(
             if since_clear < config.resume_time and state.d0 > d:
                 d0 = state.d0
             return PolicyState(True, d0, sign, d, 0.0, escapes), k_cir_free
-    picked = pick_sign(*unom, *grad, tie=config.tie, current=state.sign)
+    picked = pick_sign(unom[0], unom[1], grad[0], grad[1], tie=config.tie, current=state.sign)
+    # positional, best and stalled their defaults (NaN, 0): the keyword form costs ~0.15 us
+    # more on this, the commonest path (and *unom, *grad in the call above ~0.2 us)
     return PolicyState(
-        False, state.d0, picked, escapes=escapes, pending=pending, since_clear=since_clear
+        False, state.d0, picked, math.nan, 0.0, escapes, pending, since_clear
     ), k_cir_free
 
 
