@@ -304,28 +304,33 @@ class SafetyFilter:
         dist: float,
         unom: tuple[float, float],
         grad: tuple[float, float],
-        returns: np.ndarray,
         robot: tuple[float, float],
-        start: complex,
-        goal: complex,
+        origin: tuple[float, float],
+        goal: tuple[float, float],
     ) -> float:
         """The ce-cbf policy (:mod:`agents.direction`, :mod:`agents.standstill`): the
         k_cir to use; updates the policy, standstill and hold state.
 
-        ``returns`` (M,) complex positions ``x + i y`` (m) of the returns relative to the
-        scan origin; ``start`` (the robot centre) and ``goal`` in that frame (m);
-        ``robot`` the centre in the world frame (m).
+        ``robot`` centre, scan ``origin`` and ``goal`` in m, world frame; the returns are
+        those of this step's GP (:attr:`agents.gp.LidarSafety.returns`).
         """
         p = self.params
         policy = self.policy
         # The straight way to the goal, as far as the LiDAR sees it: tested with the goal
         # within range (is it in view?) and when the policy reads it.
         goal_near = dist + self._reach <= self.max_range
-        wanted = goal_near or way_ahead_matters(
-            policy.state, k_cir_free=k_free, goal_distance=dist, hold_threshold=p.hold_threshold
-        )
-        ahead = wanted and way_is_clear(
-            returns, start, goal, clearance=self._reach, max_range=self.max_range, partial=True
+        ahead = (
+            goal_near
+            or way_ahead_matters(
+                policy.state, k_cir_free=k_free, goal_distance=dist, hold_threshold=p.hold_threshold
+            )
+        ) and way_is_clear(
+            self._gp.returns,  # directions * ranges, relative to the scan origin
+            complex(robot[0] - origin[0], robot[1] - origin[1]),
+            complex(goal[0] - origin[0], goal[1] - origin[1]),
+            clearance=self._reach,
+            max_range=self.max_range,
+            partial=True,
         )
         out = policy.step(
             k_cir_free=k_free,
@@ -373,9 +378,14 @@ class SafetyFilter:
         if len(reading.rays) == 0:
             step = self._free_step(unom)
         else:
-            scan_rot = None if scan_pose is None else sth
+            # the heading's cos and sin above, or the scan's own
+            rotation = (
+                complex(cos_th, sin_th)
+                if scan_pose is None
+                else complex(math.cos(sth), math.sin(sth))
+            )
             step = self._obstacle_step(
-                reading, unom, (px, py, th), (lx, ly), (sx, sy, scan_rot), (gxg, gyg)
+                reading, unom, (px, py), (lx, ly), (sx, sy, rotation), (gxg, gyg)
             )
             if isinstance(step, StepRecord):  # the GP of this scan is not finite
                 return step
@@ -444,17 +454,13 @@ class SafetyFilter:
 
     def _obstacle_step(self, reading, unom, robot, look, scan, goal) -> _Step | StepRecord:
         """Returns in range: the GP's h and grad h at the look-ahead point ``look``, the
-        circulation (by the variant's rule) and the QP. ``robot`` is the pose, ``scan`` the
-        scan origin ``(x, y, theta or None = the pose's heading)``, all in m and rad."""
+        circulation (by the variant's rule) and the QP. ``robot`` is the centre (m),
+        ``scan`` the scan origin and heading ``(x, y, cos + i sin)`` (m, m, unit complex)."""
         p, spec = self.params, self.spec
-        px, py, th = robot
-        sx, sy, sth = scan
+        px, py = robot
+        sx, sy, rotation = scan
         directions = self._table.unit[reading.rays]
-        directions *= (
-            complex(math.cos(th), math.sin(th))
-            if sth is None
-            else complex(math.cos(sth), math.sin(sth))
-        )
+        directions *= rotation
         local = self._gp.from_rays(directions, reading.ranges, look[0] - sx, look[1] - sy)
         h = local.h
         ghx, ghy = local.grad
@@ -469,11 +475,7 @@ class SafetyFilter:
         dist = math.hypot(px - goal[0], py - goal[1])
         k_free = circulation_coefficient(unx, uny, ghx, ghy, h, a=p.a, h_c0=p.h_c0, b=self._b)
         if spec.policy:
-            k_cir = self._policy_step(
-                k_free, dist, unom, (ghx, ghy),
-                self._gp.returns,  # directions * ranges, from the GP's own buffer
-                (px, py), complex(px - sx, py - sy), complex(goal[0] - sx, goal[1] - sy),
-            )  # fmt: skip
+            k_cir = self._policy_step(k_free, dist, unom, (ghx, ghy), (px, py), (sx, sy), goal)
             theta_cir = self.policy.state.sign * (math.pi / 2.0)
         else:
             k_cir = self._published_hold_step(k_free, dist)
