@@ -246,8 +246,9 @@ def way_ahead_matters(
     It can when a hold could start (``k_cir_free > hold_threshold``: no hold while the
     way ahead is clear) or end by a clear way ahead (a hold, with ``d <= d0``); otherwise
     the answer is the same for either value, and the caller can skip the test
-    (:func:`agents.line_of_sight.way_is_clear`, ~6 us; skipped on about half the steps
-    that would run it while holding). ``goal_in_view`` is read whenever it is True.
+    (:func:`agents.line_of_sight.way_is_clear`, ~6 us: the filter skips 655 of the 820
+    tests it ran before in the nonconvex reference replay, none of swap4's).
+    ``goal_in_view`` is read whenever it is True.
     """
     return k_cir_free > hold_threshold or (state.hold and goal_distance <= state.d0)
 

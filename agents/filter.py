@@ -317,7 +317,7 @@ class SafetyFilter:
         p = self.params
         policy = self.policy
         # The straight way to the goal, as far as the LiDAR sees it: tested with the goal
-        # within range (is it in view?) and when the policy reads it.
+        # within range (is it in view?) and where the policy's answer can depend on it.
         goal_near = dist + self._reach <= self.max_range
         ahead = (
             goal_near
