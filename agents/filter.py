@@ -392,7 +392,11 @@ class SafetyFilter:
         (ux, uy), status, h, grad, k_cir, k_sts, u_cir, points, beta, its, solver, why = step
         self._prev_u = (ux, uy)
         v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
-        vectors = np.array((grad, unom, (ux, uy), u_cir))
+        # one (4, 2) array for the record's four vectors; from a flat tuple: ~0.25 us less
+        # than from the nested one (NumPy's shape discovery)
+        vectors = np.array(
+            (grad[0], grad[1], unom[0], unom[1], ux, uy, u_cir[0], u_cir[1])
+        ).reshape(4, 2)
         # positional: keyword construction of this 21-field record costs ~0.7 us a step
         return StepRecord(
             p.variant,
