@@ -134,8 +134,8 @@ def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_p
     controllers answer in process (swap4 yields, pushes and holds, in both senses)."""
     from schemas.scenario import load_scenario
     from tools.launch.local import run_local
-    from tools.log.runlog import load_run, record_switches
-    from world.outcome import smoothness
+    from tools.log.report import summarize
+    from tools.log.runlog import load_run
 
     local: dict[tuple[str, float], tuple[str, int, str]] = {}
 
@@ -160,11 +160,12 @@ def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_p
     assert local.items() <= recorded.items()
     assert {m for m, _, _ in local.values()} >= {"free", "hold", "yield", "push"}
     assert {s for _, s, _ in local.values()} == {1, -1}
-    # the log's own count of mode switches is the world's (one definition: world.outcome)
+    # the log's own count of mode switches (`zencbf report`) is the world's (one
+    # definition: world.outcome)
+    counted = {r["name"]: r["smoothness"] for r in summarize(run)["robots"]}
     for r in json.loads(summary.read_text())["robots"]:
-        series = run.robots[r["name"]]
-        counted = record_switches(series, period=scenario.dt, reached_at=r["t_reach"])
-        assert counted.mode_switches == r["smoothness"]["mode_switches"] > 0, r["name"]
-        assert smoothness([counted])["mode_switches_per_min"] == pytest.approx(
+        ours = counted[r["name"]]
+        assert ours["mode_switches"] == r["smoothness"]["mode_switches"] > 0, r["name"]
+        assert ours["mode_switches_per_min"] == pytest.approx(
             r["smoothness"]["mode_switches_per_min"]
         )

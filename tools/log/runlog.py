@@ -24,7 +24,6 @@ from schemas import codec
 from schemas.helpers import yaw_of
 from tools.log.mcap_read import LogReader
 from tools.log.recorder import METADATA_NAME, recorded_owner_topic, recorded_prefix
-from world import outcome
 from world.outcome import FAULT_STATUSES
 
 POSE = "geometry_msgs/msg/PoseStamped"
@@ -47,7 +46,7 @@ class RobotSeries:
     (m/s), controller fault (0/1: status in :data:`world.outcome.FAULT_STATUSES`),
     circulation sense (+1, -1; 0 not reported), shape (n, 8). ``mode`` and ``event``: the
     filter records' mode and transition event, string arrays of shape (n,) in the rows'
-    order (empty strings where the controller reports none; see :func:`record_switches`).
+    order (empty strings where the controller reports none).
     ``goal``: (x, y) in m or None (the last one); ``goals``: every
     goal message, columns t, x, y, shape (g, 3). ``cmd``: the commands (``cmd_vel``),
     columns t (the stamp of the pose they answer), v (m/s), omega (rad/s), shape (c, 3).
@@ -247,34 +246,6 @@ def load_run(path: str | os.PathLike[str]) -> RunLog:
         undecodable=got.undecodable,
         problems=list(reader.problems),
     )
-
-
-def record_switches(
-    series: RobotSeries, *, period: float, reached_at: float | None = None
-) -> outcome.Smoothness:
-    """The hold and mode switches of one robot's filter records, counted as the world
-    counts them (:meth:`world.outcome.Smoothness.add_record`): records in stamp order,
-    each standing for ``period`` s (the scenario's ``dt``), those before ``reached_at``
-    (s). :func:`world.outcome.smoothness` of the result gives ``mode_switches_per_min``
-    and ``hold_switches_per_min``.
-
-    >>> s = RobotSeries("tb0", filter=np.array([[0.0, 0, 0, 0, 0, 0, 0, 1],
-    ...     [0.02, 0, 1, 0, 0, 0, 0, 1], [0.04, 0, 0, 0, 0, 0, 0, 1]]),
-    ...     mode=np.array(["free", "hold", "free"], dtype=object))
-    >>> record_switches(s, period=0.02).mode_switches
-    2
-    """
-    counted = outcome.Smoothness()
-    modes = series.mode if len(series.mode) == len(series.filter) else [""] * len(series.filter)
-    for row, mode in zip(series.filter, modes, strict=True):
-        counted.add_record(
-            stamp=float(row[0]),
-            hold=row[2] > 0.5,
-            mode=str(mode),
-            period=period,
-            reached_at=reached_at,
-        )
-    return counted
 
 
 def _sorted_order(rows: list[list[float]], width: int) -> tuple[np.ndarray, np.ndarray]:
