@@ -181,7 +181,7 @@ class SafetyFilter:
         self._gp = gp.LidarSafety(
             rays,
             min_distance=params.min_sample_distance,
-            length_scale=params.gp_length_scale,
+            length_scale=params.length_scale,
             sigma_f=params.gp_sigma_f,
             sigma_y=params.gp_sigma_y,
             robot_radius=params.robot_radius,

@@ -172,7 +172,7 @@ def fit_params(points: np.ndarray, params: FilterParams) -> GpSafety:
     """:func:`fit` with the GP parameters of an :class:`agents.params.FilterParams`."""
     return fit(
         points,
-        length_scale=params.gp_length_scale,
+        length_scale=params.length_scale,
         sigma_f=params.gp_sigma_f,
         sigma_y=params.gp_sigma_y,
         robot_radius=params.robot_radius,

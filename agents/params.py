@@ -33,6 +33,15 @@ _SPEED = 0.2 * math.sqrt(2.0)
 #: the default ``ce-cbf`` filters scans; ``ce-cbf-paper`` stays the published algorithm.
 DEFAULT_SCAN_MEDIAN: dict[str, int] = {"ce-cbf": 5}
 
+#: ``gp_length_scale = 0`` means this ell (m) per variant: the published 0.18 m of the
+#: multi-robot set, except ``ce-cbf``'s 0.14 m (the paper's static-scene value). A shorter
+#: ell opens narrower gaps: on the level h = c where the CBF row stops the look-ahead
+#: point, a gap between two robots is closed below 0.615 m at 0.18 m, 0.475 m at 0.14 m
+#: (``python -m tests.gp_gaps``; docs/filter-history.md, "Issue 13: gaps the GP closes").
+DEFAULT_LENGTH_SCALE: dict[str, float] = {"ce-cbf": 0.14}
+#: ell (m) of the published multi-robot set: every other variant's default.
+PUBLISHED_LENGTH_SCALE = 0.18
+
 
 class ParamError(ValueError):
     """A parameter is unknown or outside its allowed range; the message names both."""
@@ -48,7 +57,8 @@ class FilterParams:
             bounds are ``|u_x|, |u_y| <= u_m/sqrt(2) - 1e-7``.
         k_abs: magnitude forced along the circulation direction when fully
             active (m/s), in ``(0, speed_limit/sqrt(2)]``.
-        gp_length_scale: ell, kernel length scale (m).
+        gp_length_scale: ell, kernel length scale (m); 0 = the variant's default
+            (:data:`DEFAULT_LENGTH_SCALE`; :attr:`length_scale` gives the ell in use).
         gp_sigma_f: kernel amplitude.
         gp_sigma_y: observation noise added to the training diagonal.
         offset: c, robustness offset of the CBF row.
@@ -76,7 +86,7 @@ class FilterParams:
     variant: str = "ce-cbf"
     speed_limit: float = _SPEED
     k_abs: float = 0.7 * _SPEED / math.sqrt(2.0)
-    gp_length_scale: float = 0.18
+    gp_length_scale: float = 0.0
     gp_sigma_f: float = 1.0
     gp_sigma_y: float = 0.01
     offset: float = 0.4
@@ -122,6 +132,13 @@ class FilterParams:
     def input_bound(self) -> float:
         """Per-axis bound the QP enforces, ``u_m/sqrt(2) - 1e-7`` (m/s)."""
         return self.inf_norm_bound - LIMIT_MARGIN
+
+    @property
+    def length_scale(self) -> float:
+        """ell (m) this variant uses: ``gp_length_scale``, or the variant's default if 0."""
+        if self.gp_length_scale:
+            return self.gp_length_scale
+        return DEFAULT_LENGTH_SCALE.get(self.variant, PUBLISHED_LENGTH_SCALE)
 
     @property
     def scan_window(self) -> int:
@@ -189,7 +206,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 #: name -> (low, high, low inclusive, high inclusive); high may be a callable of the params.
 _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "speed_limit": (0.0, math.inf, False, False),
-    "gp_length_scale": (0.0, math.inf, False, False),
+    "gp_length_scale": (0.0, math.inf, True, False),
     "gp_sigma_f": (0.0, math.inf, False, False),
     "gp_sigma_y": (0.0, math.inf, False, False),
     "offset": (0.0, math.inf, True, False),

@@ -12,8 +12,19 @@ def test_defaults_are_the_multi_robot_set():
     assert p.variant == "ce-cbf"
     assert p.speed_limit == pytest.approx(0.2 * math.sqrt(2))
     assert p.k_abs == pytest.approx(0.14)
-    assert (p.gp_length_scale, p.offset, p.h_c0) == (0.18, 0.4, 0.9)
+    assert (p.gp_length_scale, p.offset, p.h_c0) == (0.0, 0.4, 0.9)
     assert p.b == pytest.approx(0.7492265086143071)
+
+
+def test_length_scale_zero_is_the_variants_own():
+    assert FilterParams().length_scale == 0.14
+    for variant in ("cbf-qp", "circulation", "ce-cbf-paper"):
+        assert FilterParams(variant=variant).length_scale == 0.18
+
+
+def test_a_set_length_scale_is_used_by_every_variant():
+    for variant in VARIANTS:
+        assert FilterParams(variant=variant, gp_length_scale=0.2).length_scale == 0.2
 
 
 def test_static_preset_is_the_nonconvex_set():
@@ -51,7 +62,7 @@ def test_unknown_variant_lists_the_variants():
 @pytest.mark.parametrize(
     ("name", "value", "allowed"),
     [
-        ("gp_length_scale", -0.1, r"gp_length_scale must be in \(0, inf\)"),
+        ("gp_length_scale", -0.1, r"gp_length_scale must be in \[0, inf\)"),
         ("min_sample_distance", -1.0, r"min_sample_distance must be in \[0, inf\)"),
         ("h_c0", 1.5, r"h_c0 must be in \(0, 1\]"),
         ("psi_1", 2.0, r"psi_1 must be in \(0, 1.5708\)"),

@@ -197,7 +197,7 @@ def test_record_points_and_beta_reproduce_h_at_the_lookahead_point():
     _, rec = SafetyFilter(p).step(wall_scan(0.25), (0.0, 0.1, 0.4), GOAL)
     look = np.array([[0.06 * math.cos(0.4), 0.1 + 0.06 * math.sin(0.4)]])
     h = gp.evaluate(
-        rec.points, rec.beta, look, length_scale=p.gp_length_scale, robot_radius=p.robot_radius
+        rec.points, rec.beta, look, length_scale=p.length_scale, robot_radius=p.robot_radius
     )
     assert h[0] == pytest.approx(rec.h, abs=1e-9)
     assert gp.fit_params(rec.points, p).h(look)[0] == pytest.approx(rec.h, abs=1e-9)

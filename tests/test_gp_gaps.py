@@ -11,8 +11,8 @@ from tests.gp_gaps import gap_is_open, wall_standoff
 
 DEFAULT = FilterParams()
 C = DEFAULT.offset
-PUBLISHED = DEFAULT.gp_length_scale  # 0.18 m
-SHORT = 0.14  # the static set's ell
+PUBLISHED = FilterParams(variant="ce-cbf-paper").length_scale  # 0.18 m
+SHORT = DEFAULT.length_scale  # 0.14 m, ce-cbf's own
 
 
 def test_a_half_metre_gap_between_two_robots_is_closed_at_the_published_length_scale():

@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from agents.params import FilterParams
 from schemas.scenario import (
     Polygon,
     ScenarioError,
@@ -57,7 +58,9 @@ def test_swap4_is_the_published_swap():
     assert headings == pytest.approx([-math.pi / 2, 0.0, math.pi / 2, math.pi], abs=1e-15)
     assert [r.goal for r in s.robots] == [starts[2], starts[3], starts[0], starts[1]]
     assert s.filter["k_abs"] == pytest.approx(0.7 * U_M / math.sqrt(2))
-    assert (s.filter["gp_length_scale"], s.filter["offset"], s.filter["h_c0"]) == (0.18, 0.4, 0.9)
+    assert "gp_length_scale" not in s.filter  # the variant's own: 0.18 m published
+    paper = FilterParams.from_mapping({**s.filter, "variant": "ce-cbf-paper"})
+    assert (paper.length_scale, paper.offset, paper.h_c0) == (0.18, 0.4, 0.9)
     assert (s.duration, s.expect.reach_all_within, s.expect.max_contacts) == (20.0, 15.0, 0)
 
 

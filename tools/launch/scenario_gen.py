@@ -35,7 +35,9 @@ def filter_table(preset: str, variant: str = "ce-cbf") -> dict[str, Any]:
     """The ``[filter]`` table of parameter set ``preset`` ("moving" or "static";
     :meth:`agents.params.FilterParams.preset`, docs/algorithm.md section 9)."""
     params = FilterParams.preset(preset, variant=variant).to_dict()
-    return {k: params[k] for k in FILTER_KEYS}
+    # gp_length_scale 0 ("the variant's default") is left out: a scene run with another
+    # variant (``--variant``, the suite) then gets that variant's own ell
+    return {k: params[k] for k in FILTER_KEYS if not (k == "gp_length_scale" and not params[k])}
 
 
 def swap_places(n: int, radius: float) -> list[tuple[float, float, float, tuple[float, float]]]:

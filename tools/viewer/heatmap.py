@@ -58,7 +58,7 @@ def heat_image(points: np.ndarray, grid: HeatGrid, *, params: object | None = No
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     model = gp.fit(
         pts,
-        length_scale=p.gp_length_scale,
+        length_scale=p.length_scale,
         sigma_f=p.gp_sigma_f,
         sigma_y=p.gp_sigma_y,
         robot_radius=p.robot_radius,
