@@ -50,7 +50,7 @@ from agents.line_of_sight import way_is_clear
 from agents.nominal import nominal_input
 from agents.params import FilterParams
 from agents.policy import Policy
-from agents.qp import CbfQp
+from agents.qp import CbfQp, best_along, solve_exact
 from agents.scan import RayTable, read_scan
 from agents.scan_filter import FilteredScanReader
 from agents.unicycle import si_to_unicycle
@@ -201,6 +201,7 @@ class SafetyFilter:
             else None
         )  # fmt: skip
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
+        self._limited = params.limited
         self.seed = int(seed)
         self.reset()
 
@@ -212,6 +213,7 @@ class SafetyFilter:
         self.hold_state = HoldState()
         self.policy.reset()
         self._prev_u = (0.0, 0.0)
+        self._prev_cmd = (0.0, 0.0)  # (v, omega) of the last step (m/s, rad/s)
         self._qp.reset()
 
     @property
@@ -375,6 +377,7 @@ class SafetyFilter:
         lx = px + p.lookahead * cos_th
         ly = py + p.lookahead * sin_th
         unom = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
+        self._limits = self.reachable_rows(cos_th, sin_th) if self._limited else None
         if len(reading.rays) == 0:
             step = self._free_step(unom)
         else:
@@ -392,6 +395,7 @@ class SafetyFilter:
         (ux, uy), status, h, grad, k_cir, k_sts, u_cir, points, beta, its, solver, why = step
         self._prev_u = (ux, uy)
         v, omega = si_to_unicycle(ux, uy, th, p.lookahead)
+        self._prev_cmd = (v, omega)
         # one (4, 2) array for the record's four vectors; from a flat tuple: ~0.25 us less
         # than from the nested one (NumPy's shape discovery)
         vectors = np.array(
@@ -421,6 +425,50 @@ class SafetyFilter:
             solver,
         )
 
+    def reachable_rows(self, cos_th: float, sin_th: float) -> list[tuple[float, float, float]]:
+        """The actuator limits of the parameters as QP rows ``a . u >= b`` in the SI input
+        u (m/s) at heading ``(cos theta, sin theta)``: the commands the robot can drive
+        next, given the previous command ``(v0, omega0)`` and this step's dt.
+
+        Through the look-ahead map (:mod:`agents.unicycle`) ``v = t . u`` and
+        ``l omega = n . u`` with ``t = (cos, sin)`` and ``n = (-sin, cos)``, so the limits
+        are two bands, both linear in u:
+        ``max(-omega_max, omega0 - alpha_max dt) <= n . u / l <= min(omega_max, omega0 +
+        alpha_max dt)`` and ``v0 - accel_max dt <= t . u <= v0 + accel_max dt`` (a limit
+        of 0 is no limit). Should the rate bands not meet the input box (the previous
+        command, turned with the robot, lies outside the axis-aligned box), only the
+        ``omega_max`` band is kept: it always holds u = 0.
+        """
+        p = self.params
+        ell = p.lookahead
+        v0, w0 = self._prev_cmd
+        dt = self._dt
+        tx, ty, nx, ny = cos_th, sin_th, -sin_th, cos_th
+        speed: list[tuple[float, float, float]] = []
+        if p.omega_max:
+            speed = [(nx, ny, -ell * p.omega_max), (-nx, -ny, -ell * p.omega_max)]
+        turn = speed  # the omega rows: the speed band, or the rate band inside it
+        if p.alpha_max:
+            lo, hi = w0 - p.alpha_max * dt, w0 + p.alpha_max * dt
+            if p.omega_max:
+                lo, hi = max(lo, -p.omega_max), min(hi, p.omega_max)
+            if lo <= hi:
+                turn = [(nx, ny, ell * lo), (-nx, -ny, -ell * hi)]
+        drive: list[tuple[float, float, float]] = []
+        if p.accel_max:
+            dv = p.accel_max * dt
+            drive = [(tx, ty, v0 - dv), (-tx, -ty, -v0 - dv)]
+        rows = turn + drive
+        if turn is speed and not drive:
+            return speed
+        b = self._qp.bound
+        # the previous command at this heading meets the rate bands: inside the box, done
+        w0c = w0 if not p.omega_max else min(max(w0, -p.omega_max), p.omega_max)
+        ux, uy = v0 * tx + ell * w0c * nx, v0 * ty + ell * w0c * ny
+        if (abs(ux) <= b and abs(uy) <= b) or best_along((0.0, 0.0), rows, box=b) is not None:
+            return rows
+        return speed
+
     def _target(self, unom: tuple[float, float]) -> tuple[float, float]:
         """The point the QP projects (m/s): u_nom, or for ce-cbf with ``smooth`` > 0 s
         the minimiser of its cost ``|u - u_nom|^2 + w |u - u_prev|^2``, ``w = smooth /
@@ -440,6 +488,8 @@ class SafetyFilter:
         bnd = self._qp.bound
         tx, ty = self._target(unom)
         u = (min(max(tx, -bnd), bnd), min(max(ty, -bnd), bnd))
+        if self._limits:
+            u = solve_exact((tx, ty), self._limits, box=bnd) or u
         k_sts = -self.params.speed_limit
         return (
             u,
@@ -525,11 +575,23 @@ class SafetyFilter:
         """
         p = self.params
         ghx, ghy = grad
-        res = self._qp.solve(unom, grad, p.offset - h, cir, k_sts)
+        lim = self._limits
+        res = self._qp.solve(unom, grad, p.offset - h, cir, k_sts, lim)
         iterations, solver = res.iterations, res.solver
         if res.feasible or not self.spec.policy:
             return res, "solved", iterations, solver
-        res = self._qp.solve(unom, grad, p.offset - h, None, k_sts)
+        if lim and cir is not None:
+            # Within the actuator limits the circulation row may ask for more than the
+            # robot can turn (k_sts = k_abs sideways needs omega = k_abs / l): circulate as
+            # fast as the limits and the CBF row allow instead of not at all.
+            most = best_along(cir, [*lim, (ghx, ghy, p.offset - h)], box=self._qp.bound)
+            if most is not None:
+                reach = cir[0] * most[0] + cir[1] * most[1] - 1e-6
+                if 0.0 < reach < k_sts:
+                    res = self._qp.solve(unom, grad, p.offset - h, cir, reach, lim)
+                    if res.feasible:
+                        return res, "solved", iterations, solver
+        res = self._qp.solve(unom, grad, p.offset - h, None, k_sts, lim)
         iterations += res.iterations
         if res.feasible:
             return res, "solved_without_circulation", iterations, solver
@@ -543,9 +605,13 @@ class SafetyFilter:
         # (With grad h exactly 0 no input changes h: u_nom, as before, so that rest is
         # never kept there. Otherwise rate > 0 and the answer is never 0: it moves at least
         # climb * bound, 0.05 m/s.)
-        res = self._qp.solve(self._prev_u if rate > 0.0 else unom, grad, rate, None, k_sts)
+        res = self._qp.solve(self._prev_u if rate > 0.0 else unom, grad, rate, None, k_sts, lim)
         iterations += res.iterations
         if res.feasible:
             return res, "climb", iterations, solver
+        if lim:  # within the actuator limits, the input that raises h fastest
+            best = best_along(grad, lim, box=bnd)
+            if best is not None:
+                return _Steepest(*best), "steepest_ascent", iterations, solver
         steepest = _Steepest(math.copysign(bnd, ghx), math.copysign(bnd, ghy))
         return steepest, "steepest_ascent", iterations, solver

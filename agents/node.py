@@ -665,6 +665,8 @@ def setup_from_args(args: argparse.Namespace) -> AgentSetup:
         {args.robot: table}, variant=args.variant, sets=dict(args.set)
     )
     variant, params = registry.split_filter_table(selected[args.robot])
+    if args.scenario:  # the robot's own turn-rate limit, for a controller that takes it
+        params = registry.with_platform(variant, params, sc.robot_actuator(args.robot))
     registry.resolve(variant).check(params)
     return AgentSetup(
         variant=variant,

@@ -72,6 +72,11 @@ class FilterParams:
         robot_radius: r (m), subtracted from the GP value.
         lookahead: l (m), distance of the look-ahead point ahead of the centre.
         p_gain: P of the nominal controller (1/s).
+        omega_max, accel_max, alpha_max: the robot's own actuator limits (rad/s,
+            m/s^2, rad/s^2; 0 = none, the default): the QP keeps the command within
+            ``|omega| <= omega_max`` and within ``accel_max dt`` and ``alpha_max dt`` of
+            the previous command, so that what it commands is what the robot can drive
+            (:meth:`agents.filter.SafetyFilter.reachable_rows`).
         scan_median: LiDAR outlier rejection (:mod:`agents.scan_filter`), an int:
             ``0`` = the variant's default (:data:`DEFAULT_SCAN_MEDIAN`), ``1`` = off
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
@@ -99,6 +104,9 @@ class FilterParams:
     robot_radius: float = ROBOT_RADIUS
     lookahead: float = LOOKAHEAD
     p_gain: float = 1.0
+    omega_max: float = 0.0
+    accel_max: float = 0.0
+    alpha_max: float = 0.0
     scan_median: int = 0
     tie: float = _POLICY.tie
     stall: float = _POLICY.stall
@@ -139,6 +147,11 @@ class FilterParams:
         if self.gp_length_scale:
             return self.gp_length_scale
         return DEFAULT_LENGTH_SCALE.get(self.variant, PUBLISHED_LENGTH_SCALE)
+
+    @property
+    def limited(self) -> bool:
+        """Whether any actuator limit (``omega_max``, ``accel_max``, ``alpha_max``) is set."""
+        return bool(self.omega_max or self.accel_max or self.alpha_max)
 
     @property
     def scan_window(self) -> int:
@@ -219,6 +232,9 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "robot_radius": (0.0, math.inf, True, False),
     "lookahead": (0.0, math.inf, False, False),
     "p_gain": (0.0, math.inf, False, False),
+    "omega_max": (0.0, math.inf, True, False),
+    "accel_max": (0.0, math.inf, True, False),
+    "alpha_max": (0.0, math.inf, True, False),
     "tie": (0.0, 1.0, True, True),
     "stall": (0.0, math.inf, False, False),
     "progress": (0.0, math.inf, True, False),

@@ -184,6 +184,44 @@ def solve_exact(
     return None
 
 
+def best_along(
+    direction: tuple[float, float], rows: list[tuple[float, float, float]], *, box: float
+) -> tuple[float, float] | None:
+    """The point of ``{|u_x|, |u_y| <= box, a . u >= b for every row}`` furthest along
+    ``direction`` (m/s): a vertex of that polygon, found by enumerating the vertices
+    (pairs of rows and box sides). ``None`` if the polygon is empty.
+
+    >>> best_along((1.0, 1.0), [], box=0.1)
+    (0.1, 0.1)
+    >>> best_along((1.0, 0.0), [(-1.0, 0.0, -0.05)], box=0.1)  # u_x <= 0.05
+    (0.05, -0.1)
+    """
+    live = [(1.0, 0.0, -box), (-1.0, 0.0, -box), (0.0, 1.0, -box), (0.0, -1.0, -box)]
+    for ax, ay, b in rows:
+        n = math.hypot(ax, ay)
+        if n > 0.0:
+            live.append((ax / n, ay / n, b / n))
+        elif b > 1e-12:
+            return None
+    dx, dy = direction
+    best, best_val = None, -math.inf
+    m = len(live)
+    for i in range(m):
+        ax, ay, b = live[i]
+        for j in range(i + 1, m):
+            cx, cy, d = live[j]
+            det = ax * cy - ay * cx
+            if abs(det) < 1e-15:
+                continue
+            x = (b * cy - ay * d) / det
+            y = (ax * d - b * cx) / det
+            if all(px * x + py * y - q >= -1e-12 for px, py, q in live):
+                val = dx * x + dy * y
+                if val > best_val:
+                    best, best_val = (x, y), val
+    return best
+
+
 #: QP back ends: "osqp" (OSQP, with the exact solver when OSQP does not deliver a
 #: verified solution within its iteration budget) and "exact" (the exact solver only).
 BACKENDS: tuple[str, ...] = ("osqp", "exact")
@@ -318,6 +356,7 @@ class CbfQp:
         cbf_rhs: float,
         cir: tuple[float, float] | None = None,
         k_sts: float = 0.0,
+        limits: list[tuple[float, float, float]] | None = None,
     ) -> QpResult:
         """Solve for u (m/s).
 
@@ -327,6 +366,9 @@ class CbfQp:
             cbf_rhs: right-hand side ``c - gamma(h)`` of the CBF row.
             cir: unit circulation direction, or None for no circulation row.
             k_sts: circulation bound (m/s), used when ``cir`` is given.
+            limits: more rows ``(ax, ay, b)``, ``a . u >= b`` (b in m/s per unit of a):
+                the robot's actuator limits (:meth:`agents.filter.SafetyFilter.
+                reachable_rows`). With rows here the problem goes to the exact solver.
         """
         b = self.bound
         gx, gy = grad
@@ -345,6 +387,8 @@ class CbfQp:
         # |d omega| moved in the 14th digit; with it, 3 of 22448 commands differ, by 1e-17).
         ux = min(max(unom[0], -b), b)
         uy = min(max(unom[1], -b), b)
+        if limits:
+            return self._solve_limited(unom, grad, cbf_rhs, cir, k_sts, limits)
         if gx * ux + gy * uy >= cbf_rhs and (cir is None or cir[0] * ux + cir[1] * uy >= k_sts):
             if self.backend == "osqp":
                 self._warm(unom, ux, uy)
@@ -373,6 +417,19 @@ class CbfQp:
         if osqp_status:
             self._warm(unom, ux, uy)
         return QpResult(True, ux, uy, "solved", "exact", iterations, osqp_status)
+
+    def _solve_limited(self, unom, grad, cbf_rhs, cir, k_sts, limits) -> QpResult:
+        """The QP with the actuator rows too, by the exact solver (OSQP's workspace has
+        the five rows of the module docstring only)."""
+        rows = [(grad[0], grad[1], cbf_rhs), *limits]
+        if cir is not None:
+            rows.append((cir[0], cir[1], k_sts))
+        x = solve_exact(unom, rows, box=self.bound)
+        if x is None:
+            why = "infeasible within the actuator limits"
+            return QpResult(False, math.nan, math.nan, why, "exact")
+        b = self.bound
+        return QpResult(True, min(max(x[0], -b), b), min(max(x[1], -b), b), "solved", "exact")
 
     def _solve_osqp(self, unom, grad, cbf_rhs, cir, k_sts) -> QpResult:
         gx, gy = grad

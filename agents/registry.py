@@ -32,6 +32,7 @@ import argparse
 import importlib
 import inspect
 import json
+import math
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -39,6 +40,7 @@ from importlib import metadata
 from typing import Any
 
 from agents.controller import Controller, ControllerError
+from schemas.actuator import ActuatorConfig
 
 #: The entry-point group third-party packages register controllers in.
 ENTRY_POINT_GROUP = "zencbf.controllers"
@@ -261,6 +263,37 @@ def split_filter_table(table: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
     params = dict(table)
     name = params.pop("variant", DEFAULT)
     return name, params
+
+
+#: Actuator limits (:class:`schemas.actuator.ActuatorConfig` fields) a controller is told
+#: about its own robot: passed to any controller that takes a parameter of that name,
+#: unless its filter table sets one. The rate limits are not among them: in the QP they
+#: cost more deadlocks than they save (docs/filter-history.md, "Issue 13: the platform's
+#: turn rate in the QP").
+PLATFORM_PARAMETERS: tuple[str, ...] = ("omega_max",)
+
+
+def with_platform(
+    name: str, params: Mapping[str, Any], actuator: ActuatorConfig
+) -> dict[str, Any]:
+    """``params`` of controller ``name`` plus the limits of its robot's ``actuator`` model
+    that it takes (:data:`PLATFORM_PARAMETERS`; an infinite limit is no limit and is not
+    passed). A value the table sets, 0 included (no limit), wins.
+
+    >>> from schemas.actuator import ACTUATOR_MODELS, ActuatorConfig
+    >>> burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
+    >>> with_platform("ce-cbf", {"k_abs": 0.1}, burger)
+    {'k_abs': 0.1, 'omega_max': 2.84}
+    >>> with_platform("ce-cbf", {}, ActuatorConfig())  # ideal: nothing to tell
+    {}
+    """
+    spec = resolve(name)
+    out = dict(params)
+    for key in PLATFORM_PARAMETERS:
+        value = float(getattr(actuator, key))
+        if key in spec.parameters and key not in out and math.isfinite(value):
+            out[key] = value
+    return out
 
 
 def check_tables(tables: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, str]]:

@@ -71,6 +71,7 @@ def build_controllers(scenario: Scenario) -> dict[str, tuple[str, Controller]]:
     out = {}
     for name in scenario.robot_names():
         variant, params = registry.split_filter_table(scenario.robot_params(name))
+        params = registry.with_platform(variant, params, scenario.robot_actuator(name))
         out[name] = (variant, registry.build(variant, params))
     return out
 
