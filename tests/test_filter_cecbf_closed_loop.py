@@ -64,7 +64,11 @@ def test_the_published_filter_fails_those_scenes(family, seed):
 
 
 def test_without_their_own_seeds_the_symmetric_corridor_robots_stay_stuck():
-    summary = run("corridor-headon", 0, "ce-cbf", seed_of=lambda _name: 1)  # the same coin
+    # At the published ell 0.18 m both robots hold and only the coin breaks the tie (at
+    # ce-cbf's own 0.14 m the GP leaves them room to pass without one).
+    summary = run(
+        "corridor-headon", 0, "ce-cbf", seed_of=lambda _name: 1, sets={"gp_length_scale": 0.18}
+    )  # the same coin
     assert summary["all_reached_at"] is None
 
 
@@ -87,8 +91,20 @@ def test_under_the_burger_limits_the_corridor_robots_pass_with_resumed_holds(see
     assert summary["min_clearance"] >= 0.0
 
 
-def test_under_the_burger_limits_the_default_corridor_robots_livelock():
-    # what still fails (docs/filter.md): resume_time is off by default, as at 1 s the
-    # ideal world loses corridor-headon s1 and mixed s0
-    summary = run("corridor-headon", 0, "ce-cbf", actuator="turtlebot3-burger")
+def test_under_the_burger_limits_the_corridor_robots_livelock_at_the_published_length_scale():
+    # what the default did before ce-cbf's ell became 0.14 m (docs/filter-history.md):
+    # resume_time is off by default, as at 1 s the ideal world loses corridor-headon s1
+    # and mixed s0
+    summary = run(
+        "corridor-headon", 0, "ce-cbf", actuator="turtlebot3-burger",
+        sets={"gp_length_scale": 0.18},
+    )  # fmt: skip
     assert summary["all_reached_at"] is None
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_under_the_burger_limits_the_default_corridor_robots_pass(seed):
+    summary = run("corridor-headon", seed, "ce-cbf", actuator="turtlebot3-burger")
+    assert summary["all_reached_at"] is not None
+    assert summary["contacts"] == 0
+    assert summary["min_clearance"] >= 0.0

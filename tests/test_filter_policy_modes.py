@@ -187,7 +187,7 @@ def test_the_policy_timers_count_the_observations_dt():
 
 
 def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
-    """corridor-headon seed 0 (exactly symmetric): the robots hold, and the standstill
+    """corridor-headon seed 0 (exactly symmetric), ell 0.18 m: the robots hold, and the standstill
     coin breaks the tie; every mode and event the Commands carry is the policy's."""
     from tools.launch.local import run_local
     from tools.suite.families import generate
@@ -198,7 +198,12 @@ def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
         seen["modes"].add(cmd.mode)
         seen["events"].update(e for e in cmd.event.split("+") if e)
 
-    assert run_local(generate("corridor-headon", 0), on_step=keep)["success"]
+    from tools.launch.controllers import with_controllers
+
+    # at the published ell 0.18 m, where this scene needs the hold and the coin (at
+    # ce-cbf's own 0.14 m the robots pass without either)
+    scene, _ = with_controllers(generate("corridor-headon", 0), sets={"gp_length_scale": 0.18})
+    assert run_local(scene, on_step=keep)["success"]
     assert seen["modes"] <= set(MODES) and {FREE, HOLD} <= seen["modes"]
     assert "hold" in seen["events"] and seen["events"] & {"yield", "push"}
 
