@@ -377,7 +377,11 @@ class SafetyFilter:
         lx = px + p.lookahead * cos_th
         ly = py + p.lookahead * sin_th
         unom = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
-        self._limits = self.reachable_rows(cos_th, sin_th) if self._limited else None
+        if self._limited:
+            self._speed_limits = self.speed_rows(cos_th, sin_th)
+            self._limits = self.reachable_rows(cos_th, sin_th, speed=self._speed_limits)
+        else:
+            self._limits = self._speed_limits = None
         if len(reading.rays) == 0:
             step = self._free_step(unom)
         else:
@@ -425,7 +429,19 @@ class SafetyFilter:
             solver,
         )
 
-    def reachable_rows(self, cos_th: float, sin_th: float) -> list[tuple[float, float, float]]:
+    def speed_rows(self, cos_th: float, sin_th: float) -> list[tuple[float, float, float]]:
+        """``|omega| <= omega_max`` as QP rows ``a . u >= b`` in u (m/s) at heading
+        ``(cos theta, sin theta)``: ``|n . u| <= l omega_max``, ``n = (-sin, cos)``;
+        none without ``omega_max``. Always met by u = 0."""
+        w = self.params.omega_max
+        if not w:
+            return []
+        b = -self.params.lookahead * w
+        return [(-sin_th, cos_th, b), (sin_th, -cos_th, b)]
+
+    def reachable_rows(
+        self, cos_th: float, sin_th: float, *, speed: list[tuple[float, float, float]] | None = None
+    ) -> list[tuple[float, float, float]]:
         """The actuator limits of the parameters as QP rows ``a . u >= b`` in the SI input
         u (m/s) at heading ``(cos theta, sin theta)``: the commands the robot can drive
         next, given the previous command ``(v0, omega0)`` and this step's dt.
@@ -437,16 +453,18 @@ class SafetyFilter:
         alpha_max dt)`` and ``v0 - accel_max dt <= t . u <= v0 + accel_max dt`` (a limit
         of 0 is no limit). Should the rate bands not meet the input box (the previous
         command, turned with the robot, lies outside the axis-aligned box), only the
-        ``omega_max`` band is kept: it always holds u = 0.
+        ``omega_max`` band is kept (:meth:`speed_rows`; ``speed``, when given, is that list
+        and is returned as it is): it always
+        holds u = 0. The QP keeps the rate bands while they leave it an answer that meets
+        the CBF and circulation rows (status ``"solved_past_rate_limits"`` when it does
+        not), and :meth:`speed_rows` always (:meth:`_solve`).
         """
         p = self.params
         ell = p.lookahead
         v0, w0 = self._prev_cmd
         dt = self._dt
         tx, ty, nx, ny = cos_th, sin_th, -sin_th, cos_th
-        speed: list[tuple[float, float, float]] = []
-        if p.omega_max:
-            speed = [(nx, ny, -ell * p.omega_max), (-nx, -ny, -ell * p.omega_max)]
+        speed = self.speed_rows(cos_th, sin_th) if speed is None else speed
         turn = speed  # the omega rows: the speed band, or the rate band inside it
         if p.alpha_max:
             lo, hi = w0 - p.alpha_max * dt, w0 + p.alpha_max * dt
@@ -580,17 +598,27 @@ class SafetyFilter:
         iterations, solver = res.iterations, res.solver
         if res.feasible or not self.spec.policy:
             return res, "solved", iterations, solver
-        if lim and cir is not None:
-            # Within the actuator limits the circulation row may ask for more than the
-            # robot can turn (k_sts = k_abs sideways needs omega = k_abs / l): circulate as
-            # fast as the limits and the CBF row allow instead of not at all.
-            most = best_along(cir, [*lim, (ghx, ghy, p.offset - h)], box=self._qp.bound)
-            if most is not None:
-                reach = cir[0] * most[0] + cir[1] * most[1] - 1e-6
-                if 0.0 < reach < k_sts:
-                    res = self._qp.solve(unom, grad, p.offset - h, cir, reach, lim)
-                    if res.feasible:
-                        return res, "solved", iterations, solver
+        # The rate bands give way before the circulation row, and both before safety.
+        tiers = [(lim, "solved")]
+        if lim is not self._speed_limits:
+            tiers.append((self._speed_limits, "solved_past_rate_limits"))
+        for rows, status in tiers:
+            if rows is not lim:
+                res = self._qp.solve(unom, grad, p.offset - h, cir, k_sts, rows or None)
+                if res.feasible:
+                    return res, status, iterations, solver
+            if rows and cir is not None:
+                # Within the actuator limits the circulation row may ask for more than the
+                # robot can turn (k_sts = k_abs sideways needs omega = k_abs / l):
+                # circulate as fast as the limits and the CBF row allow, not at all.
+                most = best_along(cir, [*rows, (ghx, ghy, p.offset - h)], box=self._qp.bound)
+                if most is not None:
+                    reach = cir[0] * most[0] + cir[1] * most[1] - 1e-6
+                    if 0.0 < reach < k_sts:
+                        res = self._qp.solve(unom, grad, p.offset - h, cir, reach, rows)
+                        if res.feasible:
+                            return res, status, iterations, solver
+        lim = self._speed_limits or None
         res = self._qp.solve(unom, grad, p.offset - h, None, k_sts, lim)
         iterations += res.iterations
         if res.feasible:

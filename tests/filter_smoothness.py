@@ -34,7 +34,13 @@ from tools.launch.controllers import with_controllers
 from tools.launch.local import build_controllers, run_local
 from world import outcome
 
-FALLBACKS = {"climb", "solved_without_circulation", "steepest_ascent", "infeasible_kept_previous"}
+FALLBACKS = {
+    "climb",
+    "solved_without_circulation",
+    "solved_past_rate_limits",
+    "steepest_ascent",
+    "infeasible_kept_previous",
+}
 CAUSES = ("fallback", "sense", "hold", "yield/push", "median", "detect", "held", "free")
 
 

@@ -131,7 +131,8 @@ def test_the_worlds_smoothness_figures_are_the_in_process_runners(tmp_path):
 def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_path):
     """The mode, circulation sense and transition event of every ce-cbf step travel in the
     FilterRecord: the log of a lockstep stack run holds, step for step, what the same
-    controllers answer in process (swap4 yields, pushes and holds, in both senses)."""
+    controllers answer in process (swap4 at ell 0.18 m yields, pushes and holds, in both
+    senses)."""
     from schemas.scenario import load_scenario
     from tools.launch.local import run_local
     from tools.log.report import summarize
@@ -142,13 +143,17 @@ def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_p
     def keep(_tick, robot, obs, cmd) -> None:
         local[(robot, round(obs.stamp, 9))] = (cmd.mode, cmd.sense, cmd.event)
 
-    scenario = load_scenario("swap4")
+    from tools.launch.controllers import with_controllers
+
+    # at the published ell 0.18 m, where swap4 passes through every mode (at ce-cbf's own
+    # 0.14 m the robots only hold)
+    scenario, _ = with_controllers(load_scenario("swap4"), sets={"gp_length_scale": 0.18})
     run_local(scenario, on_step=keep)
     log = tmp_path / "run.mcap"
     summary = tmp_path / "summary.json"
     proc = zencbf(
         "run", "swap4", "--quiet", "--record", str(log), "--runs-dir", str(tmp_path),
-        "--summary", str(summary),
+        "--summary", str(summary), "--set", "gp_length_scale=0.18",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     run = load_run(log)
