@@ -19,7 +19,9 @@ the command (0, 0) with a reason, and leaves the state untouched.
 Statuses in :attr:`StepRecord.status`: ``"solved"``, ``"no_obstacle"``,
 ``"infeasible_kept_previous"`` (the QP had no solution: the previous step's u is
 applied again, as the published code does), ``"bad_scan"``, ``"bad_input"``; and for
-``ce-cbf`` instead of the infeasible one: ``"solved_without_circulation"`` (the QP
+``ce-cbf`` instead of the infeasible one: ``"solved_past_rate_limits"`` (with
+``alpha_max`` or ``accel_max`` set, the QP without its rate bands, which no input
+within them met), ``"solved_without_circulation"`` (the QP
 without its circulation row), ``"climb"`` (no input meets the CBF row either: the input
 closest to the previous one that raises h at a quarter of the fastest rate the bounds
 allow) and
