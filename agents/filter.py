@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -79,6 +80,11 @@ VARIANT_SPECS: dict[str, VariantSpec] = {
     "ce-cbf-paper": VariantSpec(circulation=True, hold=True),
     "ce-cbf": VariantSpec(circulation=True, hold=True, policy=True),
 }
+
+#: Baseline (s) over which ``motion`` measures how h fell: the change between this scan's
+#: GP and one at least this old, so that one scan's noise (points thinned differently,
+#: a ray more or less) is divided by several steps' worth of time.
+MOTION_WINDOW = 0.4
 
 #: Control period (s) the ce-cbf policy's timers count for a step without a dt (the first after
 #: a reset, open-loop replays); otherwise they count the observations' dt.
@@ -204,6 +210,9 @@ class SafetyFilter:
         )  # fmt: skip
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self._limited = params.limited
+        self._kexp = -0.5 / (params.length_scale * params.length_scale)
+        self._s2 = params.gp_sigma_f * params.gp_sigma_f
+        self._h_offset = 1.0 - params.robot_radius
         self.seed = int(seed)
         self.reset()
 
@@ -215,6 +224,8 @@ class SafetyFilter:
         self.hold_state = HoldState()
         self.policy.reset()
         self._prev_u = (0.0, 0.0)
+        # [age (s), world points (N, 2), beta (N,)] of recent GPs, oldest first
+        self._past_gp: deque[list[Any]] = deque()
         self._prev_cmd = (0.0, 0.0)  # (v, omega) of the last step (m/s, rad/s)
         self._qp.reset()
 
@@ -385,6 +396,7 @@ class SafetyFilter:
         else:
             self._limits = self._speed_limits = None
         if len(reading.rays) == 0:
+            self._past_gp.clear()
             step = self._free_step(unom)
         else:
             # the heading's cos and sin above, or the scan's own
@@ -544,6 +556,23 @@ class SafetyFilter:
         origin[0] = sx
         origin[1] = sy
         points = local.points + origin
+        # the obstacles' own motion (ce-cbf, ``motion`` > 0): how h at this look-ahead
+        # point changed since the last scan's GP (1/s), where it fell
+        h_row = h
+        if p.motion and spec.policy:
+            past = self._past_gp
+            for item in past:
+                item[0] += self._dt
+            while len(past) > 1 and past[1][0] >= MOTION_WINDOW - 1e-9:
+                past.popleft()  # the newest GP at least MOTION_WINDOW s old stays first
+            if past:
+                age, old_points, old_beta = past[0]
+                q = old_points - look
+                old = float(np.exp((q * q).sum(axis=1) * self._kexp) @ old_beta)
+                fall = (h - (old * self._s2 + self._h_offset)) / age
+                if fall < 0.0:
+                    h_row = h + p.motion * fall
+            past.append([0.0, points, local.beta])
 
         unx, uny = unom
         dist = math.hypot(px - goal[0], py - goal[1])
@@ -559,7 +588,9 @@ class SafetyFilter:
         u_cir, cir = _NO_CIR, None
         if spec.circulation and (ghx != 0.0 or ghy != 0.0):
             u_cir = cir = circulation_direction(ghx, ghy, theta_cir)
-        res, status, iterations, solver = self._solve(self._target(unom), (ghx, ghy), h, cir, k_sts)
+        res, status, iterations, solver = self._solve(
+            self._target(unom), (ghx, ghy), h_row, cir, k_sts
+        )
         reason = None
         if res.feasible:
             u = (res.ux, res.uy)

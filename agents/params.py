@@ -72,6 +72,12 @@ class FilterParams:
         robot_radius: r (m), subtracted from the GP value.
         lookahead: l (m), distance of the look-ahead point ahead of the centre.
         p_gain: P of the nominal controller (1/s).
+        motion: ``ce-cbf`` only: weight of the obstacles' own motion in the CBF row (-);
+            where h at the look-ahead point fell since the previous scan's GP, at rate
+            ``dh/dt`` (1/s), the row asks ``grad h . u >= c - h - motion dh/dt``
+            (:mod:`agents.filter`, over :data:`agents.filter.MOTION_WINDOW`); 1 (the
+            default) = the time-varying CBF condition ``dh/dt + grad h . u >= c - h``
+            where the obstacles approach; 0 = static obstacles, as published.
         omega_max, accel_max, alpha_max: the robot's own actuator limits (rad/s,
             m/s^2, rad/s^2; 0 = none, the default): the QP keeps the command within
             ``|omega| <= omega_max`` and within ``accel_max dt`` and ``alpha_max dt`` of
@@ -104,6 +110,7 @@ class FilterParams:
     robot_radius: float = ROBOT_RADIUS
     lookahead: float = LOOKAHEAD
     p_gain: float = 1.0
+    motion: float = 1.0
     omega_max: float = 0.0
     accel_max: float = 0.0
     alpha_max: float = 0.0
@@ -232,6 +239,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "robot_radius": (0.0, math.inf, True, False),
     "lookahead": (0.0, math.inf, False, False),
     "p_gain": (0.0, math.inf, False, False),
+    "motion": (0.0, math.inf, True, False),
     "omega_max": (0.0, math.inf, True, False),
     "accel_max": (0.0, math.inf, True, False),
     "alpha_max": (0.0, math.inf, True, False),
