@@ -444,14 +444,19 @@ class SafetyFilter:
         )
 
     def speed_rows(self, cos_th: float, sin_th: float) -> list[tuple[float, float, float]]:
-        """``|omega| <= omega_max`` as QP rows ``a . u >= b`` in u (m/s) at heading
-        ``(cos theta, sin theta)``: ``|n . u| <= l omega_max``, ``n = (-sin, cos)``;
-        none without ``omega_max``. Always met by u = 0."""
+        """``|omega| <= omega_max`` and ``|v| <= v_max`` as QP rows ``a . u >= b`` in u
+        (m/s) at heading ``(cos theta, sin theta)``: ``|n . u| <= l omega_max`` and
+        ``|t . u| <= v_max``, ``n = (-sin, cos)``, ``t = (cos, sin)``; none for a limit
+        of 0. Always met by u = 0."""
+        rows = []
         w = self.params.omega_max
-        if not w:
-            return []
-        b = -self.params.lookahead * w
-        return [(-sin_th, cos_th, b), (sin_th, -cos_th, b)]
+        if w:
+            b = -self.params.lookahead * w
+            rows += [(-sin_th, cos_th, b), (sin_th, -cos_th, b)]
+        v = self.params.v_max
+        if v:
+            rows += [(cos_th, sin_th, -v), (-cos_th, -sin_th, -v)]
+        return rows
 
     def reachable_rows(
         self, cos_th: float, sin_th: float, *, speed: list[tuple[float, float, float]] | None = None
@@ -464,11 +469,11 @@ class SafetyFilter:
         ``l omega = n . u`` with ``t = (cos, sin)`` and ``n = (-sin, cos)``, so the limits
         are two bands, both linear in u:
         ``max(-omega_max, omega0 - alpha_max dt) <= n . u / l <= min(omega_max, omega0 +
-        alpha_max dt)`` and ``v0 - accel_max dt <= t . u <= v0 + accel_max dt`` (a limit
-        of 0 is no limit). Should the rate bands not meet the input box (the previous
-        command, turned with the robot, lies outside the axis-aligned box), only the
-        ``omega_max`` band is kept (:meth:`speed_rows`; ``speed``, when given, is that list
-        and is returned as it is): it always
+        alpha_max dt)`` and ``max(-v_max, v0 - accel_max dt) <= t . u <= min(v_max, v0 +
+        accel_max dt)`` (a limit of 0 is no limit). Should the rate bands not meet the
+        input box (the previous command, turned with the robot, lies outside the
+        axis-aligned box), only the speed limits are kept (:meth:`speed_rows`; ``speed``,
+        when given, is that list and is returned as it is): they always
         holds u = 0. The QP keeps the rate bands while they leave it an answer that meets
         the CBF and circulation rows (status ``"solved_past_rate_limits"`` when it does
         not), and :meth:`speed_rows` always (:meth:`_solve`).
@@ -479,24 +484,33 @@ class SafetyFilter:
         dt = self._dt
         tx, ty, nx, ny = cos_th, sin_th, -sin_th, cos_th
         speed = self.speed_rows(cos_th, sin_th) if speed is None else speed
-        turn = speed  # the omega rows: the speed band, or the rate band inside it
-        if p.alpha_max:
-            lo, hi = w0 - p.alpha_max * dt, w0 + p.alpha_max * dt
-            if p.omega_max:
-                lo, hi = max(lo, -p.omega_max), min(hi, p.omega_max)
-            if lo <= hi:
-                turn = [(nx, ny, ell * lo), (-nx, -ny, -ell * hi)]
-        drive: list[tuple[float, float, float]] = []
-        if p.accel_max:
-            dv = p.accel_max * dt
-            drive = [(tx, ty, v0 - dv), (-tx, -ty, -v0 - dv)]
-        rows = turn + drive
-        if turn is speed and not drive:
+        if not (p.alpha_max or p.accel_max):
             return speed
+
+        def band(ax, ay, x0, rate, limit):
+            """Rows of ``x0 - rate dt <= a . u <= x0 + rate dt`` inside ``|a . u| <= limit``
+            (0 = none); just the limit's rows if those do not meet (x0 beyond it)."""
+            lo, hi = -math.inf, math.inf
+            if rate:
+                lo, hi = x0 - rate * dt, x0 + rate * dt
+            if limit:
+                lo, hi = max(lo, -limit), min(hi, limit)
+                if lo > hi:
+                    lo, hi = -limit, limit
+            out = []
+            if lo > -math.inf:
+                out.append((ax, ay, lo))
+            if hi < math.inf:
+                out.append((-ax, -ay, -hi))
+            return out
+
+        rows = band(nx, ny, ell * w0, ell * p.alpha_max, ell * p.omega_max)
+        rows += band(tx, ty, v0, p.accel_max, p.v_max)
         b = self._qp.bound
         # the previous command at this heading meets the rate bands: inside the box, done
         w0c = w0 if not p.omega_max else min(max(w0, -p.omega_max), p.omega_max)
-        ux, uy = v0 * tx + ell * w0c * nx, v0 * ty + ell * w0c * ny
+        v0c = v0 if not p.v_max else min(max(v0, -p.v_max), p.v_max)
+        ux, uy = v0c * tx + ell * w0c * nx, v0c * ty + ell * w0c * ny
         if (abs(ux) <= b and abs(uy) <= b) or best_along((0.0, 0.0), rows, box=b) is not None:
             return rows
         return speed

@@ -78,10 +78,11 @@ class FilterParams:
             (:mod:`agents.filter`, over :data:`agents.filter.MOTION_WINDOW`); 1 (the
             default) = the time-varying CBF condition ``dh/dt + grad h . u >= c - h``
             where the obstacles approach; 0 = static obstacles, as published.
-        omega_max, accel_max, alpha_max: the robot's own actuator limits (rad/s,
-            m/s^2, rad/s^2; 0 = none, the default): the QP keeps the command within
-            ``|omega| <= omega_max`` and within ``accel_max dt`` and ``alpha_max dt`` of
-            the previous command, so that what it commands is what the robot can drive
+        v_max, omega_max, accel_max, alpha_max: the robot's own actuator limits (m/s,
+            rad/s, m/s^2, rad/s^2; 0 = none, the default): the QP keeps the command
+            within ``|v| <= v_max`` and ``|omega| <= omega_max``, and within
+            ``accel_max dt`` and ``alpha_max dt`` of the previous command while safety
+            and circulation allow, so that what it commands is what the robot can drive
             (:meth:`agents.filter.SafetyFilter.reachable_rows`).
         scan_median: LiDAR outlier rejection (:mod:`agents.scan_filter`), an int:
             ``0`` = the variant's default (:data:`DEFAULT_SCAN_MEDIAN`), ``1`` = off
@@ -111,6 +112,7 @@ class FilterParams:
     lookahead: float = LOOKAHEAD
     p_gain: float = 1.0
     motion: float = 1.0
+    v_max: float = 0.0
     omega_max: float = 0.0
     accel_max: float = 0.0
     alpha_max: float = 0.0
@@ -157,8 +159,9 @@ class FilterParams:
 
     @property
     def limited(self) -> bool:
-        """Whether any actuator limit (``omega_max``, ``accel_max``, ``alpha_max``) is set."""
-        return bool(self.omega_max or self.accel_max or self.alpha_max)
+        """Whether any actuator limit (``v_max``, ``omega_max``, ``accel_max``,
+        ``alpha_max``) is set."""
+        return bool(self.v_max or self.omega_max or self.accel_max or self.alpha_max)
 
     @property
     def scan_window(self) -> int:
@@ -240,6 +243,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "lookahead": (0.0, math.inf, False, False),
     "p_gain": (0.0, math.inf, False, False),
     "motion": (0.0, math.inf, True, False),
+    "v_max": (0.0, math.inf, True, False),
     "omega_max": (0.0, math.inf, True, False),
     "accel_max": (0.0, math.inf, True, False),
     "alpha_max": (0.0, math.inf, True, False),

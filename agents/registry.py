@@ -270,7 +270,7 @@ def split_filter_table(table: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
 #: unless its filter table sets one. The rate limits are not among them: in the QP they
 #: cost more deadlocks than they save (docs/filter-history.md, "Issue 13: the platform's
 #: turn rate in the QP").
-PLATFORM_PARAMETERS: tuple[str, ...] = ("omega_max",)
+PLATFORM_PARAMETERS: tuple[str, ...] = ("v_max", "omega_max")
 
 
 def with_platform(
@@ -283,7 +283,7 @@ def with_platform(
     >>> from schemas.actuator import ACTUATOR_MODELS, ActuatorConfig
     >>> burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
     >>> with_platform("ce-cbf", {"k_abs": 0.1}, burger)
-    {'k_abs': 0.1, 'omega_max': 2.84}
+    {'k_abs': 0.1, 'v_max': 0.22, 'omega_max': 2.84}
     >>> with_platform("ce-cbf", {}, ActuatorConfig())  # ideal: nothing to tell
     {}
     """

@@ -89,18 +89,20 @@ def test_the_fastest_way_up_within_the_limits_is_a_vertex_of_them():
 
 def test_a_robot_is_told_its_own_turn_rate_limit_unless_its_table_sets_one():
     burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
-    assert registry.with_platform("ce-cbf", {}, burger) == {"omega_max": 2.84}
-    assert registry.with_platform("ce-cbf", {"omega_max": 0.0}, burger) == {"omega_max": 0.0}
+    assert registry.with_platform("ce-cbf", {}, burger) == {"v_max": 0.22, "omega_max": 2.84}
+    told = registry.with_platform("ce-cbf", {"omega_max": 0.0}, burger)
+    assert told == {"omega_max": 0.0, "v_max": 0.22}
     assert registry.with_platform("ce-cbf", {}, ActuatorConfig()) == {}
 
 
-def test_under_the_burger_limits_no_command_turns_faster_than_the_burger_can():
+def test_under_the_burger_limits_no_command_is_faster_than_the_burger_can_drive():
     sc = generate("swap-4", 0).with_overrides(actuator={"model": "turtlebot3-burger"})
-    omegas = []
-    summary = run_local(sc, on_step=lambda tick, name, obs, cmd: omegas.append(cmd.omega))
+    commands = []
+    summary = run_local(sc, on_step=lambda tick, name, obs, cmd: commands.append(cmd))
     assert summary["success"]
-    assert len(omegas) > 1000
-    assert max(map(abs, omegas)) <= 2.84 + 1e-6
+    assert len(commands) > 1000
+    assert max(abs(c.omega) for c in commands) <= 2.84 + 1e-6
+    assert max(abs(c.v) for c in commands) <= 0.22 + 1e-9
 
 
 def test_the_paper_trap_is_left_when_the_circulation_row_asks_more_turn_than_the_robot_has():
