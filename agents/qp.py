@@ -110,6 +110,20 @@ _INF = float(_osqp.OSQP_INFTY)
 _SOLVED = int(_osqp.OSQP_SOLVED)
 
 
+def _vertices(live: list[tuple[float, float, float]]):
+    """Each pair of rows ``a . u = b`` that meet in one point: ``(x, y, ax, ay, cx, cy,
+    det)``, the point and the two unit normals (rows with nearly parallel normals skipped)."""
+    m = len(live)
+    for i in range(m):
+        ax, ay, b = live[i]
+        for j in range(i + 1, m):
+            cx, cy, d = live[j]
+            det = ax * cy - ay * cx
+            if abs(det) < 1e-15:
+                continue
+            yield (b * cy - ay * d) / det, (ax * d - b * cx) / det, ax, ay, cx, cy, det
+
+
 def solve_exact(
     unom: tuple[float, float],
     rows: list[tuple[float, float, float]],
@@ -165,22 +179,13 @@ def solve_exact(
             x, y = x0 + t * ax, y0 + t * ay
             if feasible(x, y):
                 return x, y
-    m = len(live)
-    for i in range(m):
-        ax, ay, b = live[i]
-        for j in range(i + 1, m):
-            cx, cy, d = live[j]
-            det = ax * cy - ay * cx
-            if abs(det) < 1e-15:
-                continue
-            x = (b * cy - ay * d) / det
-            y = (ax * d - b * cx) / det
-            # multipliers of 2 (u - unom) = li a_i + lj a_j
-            rx, ry = 2.0 * (x - x0), 2.0 * (y - y0)
-            li = (rx * cy - ry * cx) / det
-            lj = (ax * ry - ay * rx) / det
-            if li >= -1e-12 and lj >= -1e-12 and feasible(x, y):
-                return x, y
+    for x, y, ax, ay, cx, cy, det in _vertices(live):
+        # multipliers of 2 (u - unom) = li a_i + lj a_j
+        rx, ry = 2.0 * (x - x0), 2.0 * (y - y0)
+        li = (rx * cy - ry * cx) / det
+        lj = (ax * ry - ay * rx) / det
+        if li >= -1e-12 and lj >= -1e-12 and feasible(x, y):
+            return x, y
     return None
 
 
@@ -205,20 +210,11 @@ def best_along(
             return None
     dx, dy = direction
     best, best_val = None, -math.inf
-    m = len(live)
-    for i in range(m):
-        ax, ay, b = live[i]
-        for j in range(i + 1, m):
-            cx, cy, d = live[j]
-            det = ax * cy - ay * cx
-            if abs(det) < 1e-15:
-                continue
-            x = (b * cy - ay * d) / det
-            y = (ax * d - b * cx) / det
-            if all(px * x + py * y - q >= -1e-12 for px, py, q in live):
-                val = dx * x + dy * y
-                if val > best_val:
-                    best, best_val = (x, y), val
+    for x, y, *_ in _vertices(live):
+        if all(px * x + py * y - q >= -1e-12 for px, py, q in live):
+            val = dx * x + dy * y
+            if val > best_val:
+                best, best_val = (x, y), val
     return best
 
 
