@@ -131,8 +131,8 @@ def test_the_worlds_smoothness_figures_are_the_in_process_runners(tmp_path):
 def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_path):
     """The mode, circulation sense and transition event of every ce-cbf step travel in the
     FilterRecord: the log of a lockstep stack run holds, step for step, what the same
-    controllers answer in process (swap4 at ell 0.18 m yields, pushes and holds, in both
-    senses)."""
+    controllers answer in process (swap4 at ell 0.18 m, static row, yields, pushes and
+    holds, in both senses)."""
     from schemas.scenario import load_scenario
     from tools.launch.local import run_local
     from tools.log.report import summarize
@@ -145,15 +145,17 @@ def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_p
 
     from tools.launch.controllers import with_controllers
 
-    # at the published ell 0.18 m, where swap4 passes through every mode (at ce-cbf's own
-    # 0.14 m the robots only hold)
-    scenario, _ = with_controllers(load_scenario("swap4"), sets={"gp_length_scale": 0.18})
+    # at the published ell 0.18 m and with static obstacles assumed (the default before
+    # issue 13's last changes), where swap4 passes through every mode (at ce-cbf's own
+    # 0.14 m the robots only hold, and at 0.18 m with the motion row they do not arrive)
+    sets = {"gp_length_scale": 0.18, "motion": 0.0}
+    scenario, _ = with_controllers(load_scenario("swap4"), sets=sets)
     run_local(scenario, on_step=keep)
     log = tmp_path / "run.mcap"
     summary = tmp_path / "summary.json"
     proc = zencbf(
         "run", "swap4", "--quiet", "--record", str(log), "--runs-dir", str(tmp_path),
-        "--summary", str(summary), "--set", "gp_length_scale=0.18",
+        "--summary", str(summary), "--set", "gp_length_scale=0.18", "--set", "motion=0",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     run = load_run(log)
