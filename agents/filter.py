@@ -210,9 +210,6 @@ class SafetyFilter:
         )  # fmt: skip
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self._limited = params.limited
-        self._kexp = -0.5 / (params.length_scale * params.length_scale)
-        self._s2 = params.gp_sigma_f * params.gp_sigma_f
-        self._h_offset = 1.0 - params.robot_radius
         self.seed = int(seed)
         self.reset()
 
@@ -473,10 +470,10 @@ class SafetyFilter:
         accel_max dt)`` (a limit of 0 is no limit). Should the rate bands not meet the
         input box (the previous command, turned with the robot, lies outside the
         axis-aligned box), only the speed limits are kept (:meth:`speed_rows`; ``speed``,
-        when given, is that list and is returned as it is): they always
-        holds u = 0. The QP keeps the rate bands while they leave it an answer that meets
-        the CBF and circulation rows (status ``"solved_past_rate_limits"`` when it does
-        not), and :meth:`speed_rows` always (:meth:`_solve`).
+        when given, is that list and is returned as it is), which u = 0 always meets.
+        The QP keeps the rate bands while they leave it an answer that meets the CBF and
+        circulation rows (status ``"solved_past_rate_limits"`` when it does not), and
+        :meth:`speed_rows` always (:meth:`_solve`).
         """
         p = self.params
         ell = p.lookahead
@@ -570,8 +567,8 @@ class SafetyFilter:
         origin[0] = sx
         origin[1] = sy
         points = local.points + origin
-        # the obstacles' own motion (ce-cbf, ``motion`` > 0): how h at this look-ahead
-        # point changed since the last scan's GP (1/s), where it fell
+        # the obstacles' own motion (ce-cbf, ``motion`` > 0): how fast h at this look-ahead
+        # point fell (1/s) since the newest GP at least MOTION_WINDOW s old
         h_row = h
         if p.motion and spec.policy:
             past = self._past_gp
@@ -581,9 +578,7 @@ class SafetyFilter:
                 past.popleft()  # the newest GP at least MOTION_WINDOW s old stays first
             if past:
                 age, old_points, old_beta = past[0]
-                q = old_points - look
-                old = float(np.exp((q * q).sum(axis=1) * self._kexp) @ old_beta)
-                fall = (h - (old * self._s2 + self._h_offset)) / age
+                fall = (h - self._gp.value_at(old_points, old_beta, *look)) / age
                 if fall < 0.0:
                     h_row = h + p.motion * fall
             past.append([0.0, points, local.beta])

@@ -351,6 +351,13 @@ class LidarSafety:
             raise ValueError(f"{m} points exceed the capacity {self.capacity} of this LidarSafety")
         return m
 
+    def value_at(self, points: np.ndarray, beta: np.ndarray, x: float, y: float) -> float:
+        """h at (x, y) (m) of an earlier fit of this kernel: its kept ``points`` (N, 2)
+        and weights ``beta`` (N,), e.g. a :class:`LocalSafety`'s, in the frame of (x, y).
+        The value :func:`evaluate` gives, without its array handling (a step's hot path)."""
+        q = points - (x, y)
+        return float(np.exp((q * q).sum(axis=1) * self._scale) @ beta) * self._s2 + self._offset
+
     @staticmethod
     def _nothing() -> LocalSafety:
         nothing = np.zeros(0, dtype=np.intp)

@@ -377,14 +377,14 @@ class CbfQp:
             return QpResult(
                 False, math.nan, math.nan, "infeasible: circulation row vs input bounds", "precheck"
             )
+        if limits:  # the exact solver, which makes the box-clip test below itself
+            return self._solve_limited(unom, grad, cbf_rhs, cir, k_sts, limits)
         # u_nom clipped to the box meets every row: the optimum, no solver needed (the
         # module docstring). The warm start puts OSQP about where its own answer would
         # have left it (without it, later answers drift by rounding: swap-16 s1's mean
         # |d omega| moved in the 14th digit; with it, 3 of 22448 commands differ, by 1e-17).
         ux = min(max(unom[0], -b), b)
         uy = min(max(unom[1], -b), b)
-        if limits:
-            return self._solve_limited(unom, grad, cbf_rhs, cir, k_sts, limits)
         if gx * ux + gy * uy >= cbf_rhs and (cir is None or cir[0] * ux + cir[1] * uy >= k_sts):
             if self.backend == "osqp":
                 self._warm(unom, ux, uy)

@@ -268,8 +268,8 @@ def split_filter_table(table: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
 #: Actuator limits (:class:`schemas.actuator.ActuatorConfig` fields) a controller is told
 #: about its own robot: passed to any controller that takes a parameter of that name,
 #: unless its filter table sets one. The rate limits are not among them: in the QP they
-#: cost more deadlocks than they save (docs/filter-history.md, "Issue 13: the platform's
-#: turn rate in the QP").
+#: cost more deadlocks than they save (docs/filter-history.md, "Issue 13: the platform in
+#: the QP, obstacles that approach, and ell 0.14 m for ce-cbf").
 PLATFORM_PARAMETERS: tuple[str, ...] = ("v_max", "omega_max")
 
 
