@@ -386,6 +386,9 @@ class SafetyFilter:
         sin_th = math.sin(th)
         lx = px + p.lookahead * cos_th
         ly = py + p.lookahead * sin_th
+        if p.predict:  # where the point is once this command acts (FilterParams.predict)
+            lx += self._prev_u[0] * p.predict
+            ly += self._prev_u[1] * p.predict
         unom = nominal_input(lx, ly, gxg, gyg, p_gain=p.p_gain, speed_limit=p.speed_limit)
         if self._limited:
             self._speed_limits = self.speed_rows(cos_th, sin_th)

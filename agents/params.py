@@ -84,6 +84,12 @@ class FilterParams:
             ``accel_max dt`` and ``alpha_max dt`` of the previous command while safety
             and circulation allow, so that what it commands is what the robot can drive
             (:meth:`agents.filter.SafetyFilter.reachable_rows`).
+        predict: how far ahead (s) the filter looks along its previous input: the GP, the
+            CBF row and the nominal input are taken at the look-ahead point moved by the
+            previous SI input times ``predict``, where the point will be when the new
+            command reaches the wheels and they follow it. 0 (the default) = at the
+            measured pose, as published; robots with an actuator model are told its
+            :attr:`schemas.actuator.ActuatorConfig.response_time`.
         scan_median: LiDAR outlier rejection (:mod:`agents.scan_filter`), an int:
             ``0`` = the variant's default (:data:`DEFAULT_SCAN_MEDIAN`), ``1`` = off
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
@@ -116,6 +122,7 @@ class FilterParams:
     omega_max: float = 0.0
     accel_max: float = 0.0
     alpha_max: float = 0.0
+    predict: float = 0.0
     scan_median: int = 0
     tie: float = _POLICY.tie
     stall: float = _POLICY.stall
@@ -247,6 +254,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "omega_max": (0.0, math.inf, True, False),
     "accel_max": (0.0, math.inf, True, False),
     "alpha_max": (0.0, math.inf, True, False),
+    "predict": (0.0, math.inf, True, False),
     "tie": (0.0, 1.0, True, True),
     "stall": (0.0, math.inf, False, False),
     "progress": (0.0, math.inf, True, False),

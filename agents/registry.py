@@ -265,33 +265,39 @@ def split_filter_table(table: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
     return name, params
 
 
-#: Actuator limits (:class:`schemas.actuator.ActuatorConfig` fields) a controller is told
-#: about its own robot: passed to any controller that takes a parameter of that name,
-#: unless its filter table sets one. The rate limits are not among them: in the QP they
-#: cost more deadlocks than they save (docs/filter-history.md, "Issue 13: the platform in
-#: the QP, obstacles that approach, and ell 0.14 m for ce-cbf").
-PLATFORM_PARAMETERS: tuple[str, ...] = ("v_max", "omega_max")
+#: What a controller is told about its own robot: parameter name -> the
+#: :class:`schemas.actuator.ActuatorConfig` attribute that gives it. Passed to any
+#: controller that takes a parameter of that name, unless its filter table sets one. The
+#: rate limits are not among them: in the QP they cost more deadlocks than they save
+#: (docs/filter-history.md, "Issue 13: the platform in the QP, obstacles that approach,
+#: and ell 0.14 m for ce-cbf"); ``predict`` is how they are accounted for instead.
+PLATFORM_PARAMETERS: dict[str, str] = {
+    "v_max": "v_max",
+    "omega_max": "omega_max",
+    "predict": "response_time",
+}
 
 
 def with_platform(
     name: str, params: Mapping[str, Any], actuator: ActuatorConfig
 ) -> dict[str, Any]:
-    """``params`` of controller ``name`` plus the limits of its robot's ``actuator`` model
-    that it takes (:data:`PLATFORM_PARAMETERS`; an infinite limit is no limit and is not
+    """``params`` of controller ``name`` plus what its robot's ``actuator`` model tells
+    (:data:`PLATFORM_PARAMETERS`; an infinite or zero value tells nothing and is not
     passed). A value the table sets, 0 included (no limit), wins.
 
     >>> from schemas.actuator import ACTUATOR_MODELS, ActuatorConfig
     >>> burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
-    >>> with_platform("ce-cbf", {"k_abs": 0.1}, burger)
-    {'k_abs': 0.1, 'v_max': 0.22, 'omega_max': 2.84}
+    >>> told = with_platform("ce-cbf", {"k_abs": 0.1}, burger)
+    >>> {k: round(v, 3) for k, v in told.items()}
+    {'k_abs': 0.1, 'v_max': 0.22, 'omega_max': 2.84, 'predict': 0.128}
     >>> with_platform("ce-cbf", {}, ActuatorConfig())  # ideal: nothing to tell
     {}
     """
     spec = resolve(name)
     out = dict(params)
-    for key in PLATFORM_PARAMETERS:
-        value = float(getattr(actuator, key))
-        if key in spec.parameters and key not in out and math.isfinite(value):
+    for key, attribute in PLATFORM_PARAMETERS.items():
+        value = float(getattr(actuator, attribute))
+        if key in spec.parameters and key not in out and math.isfinite(value) and value:
             out[key] = value
     return out
 

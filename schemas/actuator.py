@@ -99,6 +99,20 @@ class ActuatorConfig:
         limits = (self.v_max, self.omega_max, self.accel_max, self.alpha_max)
         return all(math.isinf(x) for x in limits) and self.latency == 0.0
 
+    @property
+    def response_time(self) -> float:
+        """How long (s) a command takes to be driven in full: the latency, plus the time
+        the acceleration limit takes from standstill to ``v_max`` (none without either).
+
+        >>> burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
+        >>> round(burger.response_time, 3)  # 0.04 s + 0.22 / 2.5 s
+        0.128
+        >>> ActuatorConfig().response_time
+        0.0
+        """
+        ramp = self.v_max / self.accel_max if math.isfinite(self.v_max + self.accel_max) else 0.0
+        return self.latency + ramp
+
 
 class ActuatorError(ValueError):
     """An actuator table is wrong; ``errors`` holds ``(key, message)`` pairs."""

@@ -4,6 +4,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -87,11 +88,13 @@ def test_the_fastest_way_up_within_the_limits_is_a_vertex_of_them():
     assert best_along((1.0, 0.0), [(1.0, 0.0, 0.2)], box=0.1) is None  # u_x >= 0.2: empty
 
 
-def test_a_robot_is_told_its_own_turn_rate_limit_unless_its_table_sets_one():
+def test_a_robot_is_told_its_own_limits_and_response_time_unless_its_table_sets_them():
     burger = ActuatorConfig(**ACTUATOR_MODELS["turtlebot3-burger"])
-    assert registry.with_platform("ce-cbf", {}, burger) == {"v_max": 0.22, "omega_max": 2.84}
-    told = registry.with_platform("ce-cbf", {"omega_max": 0.0}, burger)
-    assert told == {"omega_max": 0.0, "v_max": 0.22}
+    told = registry.with_platform("ce-cbf", {}, burger)
+    assert told == {"v_max": 0.22, "omega_max": 2.84, "predict": burger.response_time}
+    assert burger.response_time == pytest.approx(0.04 + 0.22 / 2.5)  # latency + ramp to v_max
+    told = registry.with_platform("ce-cbf", {"omega_max": 0.0, "predict": 0.0}, burger)
+    assert told == {"omega_max": 0.0, "predict": 0.0, "v_max": 0.22}
     assert registry.with_platform("ce-cbf", {}, ActuatorConfig()) == {}
 
 
