@@ -571,9 +571,9 @@ class SafetyFilter:
         # point fell (1/s) since the newest GP at least MOTION_WINDOW s old
         h_row = h
         if p.motion and spec.policy:
-            past = self._past_gp
+            past, dt = self._past_gp, self._dt
             for item in past:
-                item[0] += self._dt
+                item[0] += dt
             while len(past) > 1 and past[1][0] >= MOTION_WINDOW - 1e-9:
                 past.popleft()  # the newest GP at least MOTION_WINDOW s old stays first
             if past:

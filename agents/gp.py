@@ -294,6 +294,7 @@ class LidarSafety:
         self._s2 = sigma_f * sigma_f
         self._noise = sigma_y * sigma_y
         self._offset = 1.0 - robot_radius
+        self._xy = np.zeros(2)  # the query point of :meth:`value_at`
         # views into the buffers, made once per size: slicing costs as much as the math
         self._views_m: dict[int, tuple] = {}
         self._views_n: dict[int, tuple] = {}
@@ -355,8 +356,17 @@ class LidarSafety:
         """h at (x, y) (m) of an earlier fit of this kernel: its kept ``points`` (N, 2)
         and weights ``beta`` (N,), e.g. a :class:`LocalSafety`'s, in the frame of (x, y).
         The value :func:`evaluate` gives, without its array handling (a step's hot path)."""
-        q = points - (x, y)
-        return float(np.exp((q * q).sum(axis=1) * self._scale) @ beta) * self._s2 + self._offset
+        # the same operations as ``points - (x, y)``, ``(q * q).sum(axis=1)`` (a sum of two
+        # columns is their plain sum) and the exponential, without converting the tuple or
+        # reducing along an axis: ~1 us less a step
+        xy = self._xy
+        xy[0] = x
+        xy[1] = y
+        q = points - xy
+        q *= q
+        d = q[:, 0] + q[:, 1]
+        d *= self._scale
+        return float(np.exp(d, out=d) @ beta) * self._s2 + self._offset
 
     @staticmethod
     def _nothing() -> LocalSafety:
