@@ -372,7 +372,11 @@ class SafetyFilter:
             sx, sy, sth = (px, py, th) if scan_pose is None else map(float, scan_pose)
         except (TypeError, ValueError) as exc:
             return self._refuse("bad_input", f"pose, goal and scan_pose must be numbers: {exc}")
-        if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
+        # a finite sum has finite terms only: the test term by term runs only when the sum
+        # is not finite (~0.2 us a step less)
+        if not math.isfinite(px + py + th + gxg + gyg + sx + sy + sth) and not all(
+            map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))
+        ):
             return self._refuse("bad_input", "pose, goal or scan_pose is not finite")
 
         if self._scan_reader is not None:  # read_scan(median_filter_scan(...)), fused

@@ -289,12 +289,14 @@ class LidarSafety:
         self._scale = -0.5 / (length_scale * length_scale)
         # the Gram map scaled by -1/(2 ell^2): products are kernel exponents directly
         self._gram = _GRAM * self._scale
-        self._near_exp = self._scale * (min_distance * min_distance)
+        # a 0-d float64 array: as an ufunc operand ~0.15 us cheaper than a Python float
+        self._near_exp = np.array(self._scale * (min_distance * min_distance))
         self._inv_l2 = 1.0 / (length_scale * length_scale)
         self._s2 = sigma_f * sigma_f
         self._noise = sigma_y * sigma_y
         self._offset = 1.0 - robot_radius
         self._xy = np.zeros(2)  # the query point of :meth:`value_at`
+        self._scale_0d = np.array(self._scale)  # (see _near_exp)
         # views into the buffers, made once per size: slicing costs as much as the math
         self._views_m: dict[int, tuple] = {}
         self._views_n: dict[int, tuple] = {}
@@ -365,7 +367,7 @@ class LidarSafety:
         q = points - xy
         q *= q
         d = q[:, 0] + q[:, 1]
-        d *= self._scale
+        d *= self._scale_0d
         return float(np.exp(d, out=d) @ beta) * self._s2 + self._offset
 
     @staticmethod

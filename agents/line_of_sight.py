@@ -63,12 +63,14 @@ def way_is_clear(
         along = returns * w
     s = along.real
     # s clipped to [0, length]: np.clip's values, without its ~3 us of Python-level work
-    clipped = _max(s, 0.0)
+    clipped = _max(s, _ZERO)
     _lower(clipped, length, out=clipped)
     s -= clipped  # along - clipped: imaginary parts unchanged (n - 0.0 is n)
     return bool(_min(np.abs(along)) > clearance)
 
 
 _min = np.minimum.reduce
+#: 0.0 as a 0-d float64 array: as an ufunc operand ~0.15 us cheaper than a Python float
+_ZERO = np.zeros(())
 _max = np.maximum
 _lower = np.minimum

@@ -123,6 +123,9 @@ class FilteredScanReader:
             raise ValueError(f"window must be an odd number of rays >= 1, got {window!r}")
         self.rays = int(rays)
         self.max_range = float(max_range)
+        # d_max as a 0-d float64 array for the ufuncs of every scan: a Python float operand
+        # costs each call ~0.15 us of scalar conversion; the values are the same
+        self._max_range = np.array(self.max_range)
         self.body_radius = float(body_radius)
         self.window = int(window)
         self._fast = self.window == 5 and self.rays >= 5
@@ -155,7 +158,7 @@ class FilteredScanReader:
             return ScanReading(True, np.zeros(0, dtype=np.intp), np.zeros(0), 0, "")
         mn, mx = np.minimum, np.maximum
         clean = self._clean
-        np.fmin(ranges, self.max_range, out=clean, dtype=np.float64)  # no return -> max_range
+        np.fmin(ranges, self._max_range, out=clean, dtype=np.float64)  # no return -> max_range
         head, tail_src, tail, head_src = self._wrap
         head[...] = tail_src
         tail[...] = head_src
@@ -172,7 +175,7 @@ class FilteredScanReader:
         mx(f, g, out=g)
         mx(lo3, self._last, out=lo3)
         mn(lo3, g, out=lo3)
-        mask = np.less(lo3, self.max_range, out=self._mask)
+        mask = np.less(lo3, self._max_range, out=self._mask)
         idx = mask.nonzero()[0]
         return ScanReading(True, idx, lo3.take(idx), 0, "")
 
