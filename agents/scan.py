@@ -40,6 +40,10 @@ class ScanReading(NamedTuple):
 _EMPTY_I = np.zeros(0, dtype=np.intp)
 _EMPTY_F = np.zeros(0)
 
+#: The reading of a scan with no return in range and no invalid ray (made once: the
+#: commonest reading, away from obstacles, then costs no allocation).
+NO_RETURN = ScanReading(True, _EMPTY_I, _EMPTY_F, 0, "")
+
 
 def read_scan(ranges: object, *, rays: int, max_range: float) -> ScanReading:
     """Interpret raw ranges (any array-like) following the rules of this module."""
@@ -61,6 +65,8 @@ def read_scan(ranges: object, *, rays: int, max_range: float) -> ScanReading:
             f"bad scan: expected {rays} ranges in a 1-D array, got shape {r.shape}",
         )
     idx = (r < max_range).nonzero()[0]  # NaN and +inf compare False: no return
+    if len(idx) == 0:  # (negative ranges are among idx)
+        return NO_RETURN
     hits = r[idx]
     if len(hits) and _min(hits) < 0.0:  # negative ranges are among the hits
         valid = hits >= 0.0

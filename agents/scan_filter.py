@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.scan import ScanReading, read_scan
+from agents.scan import NO_RETURN, ScanReading, read_scan
 
 _min = np.fmin.reduce  # ignores NaN
 
@@ -155,7 +155,7 @@ class FilteredScanReader:
         if not low >= self.body_radius:  # in-body or negative returns, or all NaN
             return self._slow(ranges)
         if low >= self.max_range:  # nothing in range: every median is max_range
-            return ScanReading(True, np.zeros(0, dtype=np.intp), np.zeros(0), 0, "")
+            return NO_RETURN
         mn, mx = np.minimum, np.maximum
         clean = self._clean
         np.fmin(ranges, self._max_range, out=clean, dtype=np.float64)  # no return -> max_range
