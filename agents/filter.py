@@ -372,7 +372,11 @@ class SafetyFilter:
             sx, sy, sth = (px, py, th) if scan_pose is None else map(float, scan_pose)
         except (TypeError, ValueError) as exc:
             return self._refuse("bad_input", f"pose, goal and scan_pose must be numbers: {exc}")
-        if not all(map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))):
+        # a finite sum has finite terms only: the test term by term runs only when the sum
+        # is not finite (~0.2 us a step less)
+        if not math.isfinite(px + py + th + gxg + gyg + sx + sy + sth) and not all(
+            map(math.isfinite, (px, py, th, gxg, gyg, sx, sy, sth))
+        ):
             return self._refuse("bad_input", "pose, goal or scan_pose is not finite")
 
         if self._scan_reader is not None:  # read_scan(median_filter_scan(...)), fused
@@ -574,9 +578,9 @@ class SafetyFilter:
         # point fell (1/s) since the newest GP at least MOTION_WINDOW s old
         h_row = h
         if p.motion and spec.policy:
-            past = self._past_gp
+            past, dt = self._past_gp, self._dt
             for item in past:
-                item[0] += self._dt
+                item[0] += dt
             while len(past) > 1 and past[1][0] >= MOTION_WINDOW - 1e-9:
                 past.popleft()  # the newest GP at least MOTION_WINDOW s old stays first
             if past:

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.scan import ScanReading, read_scan
+from agents.scan import NO_RETURN, ScanReading, read_scan
 
 _min = np.fmin.reduce  # ignores NaN
 
@@ -123,6 +123,9 @@ class FilteredScanReader:
             raise ValueError(f"window must be an odd number of rays >= 1, got {window!r}")
         self.rays = int(rays)
         self.max_range = float(max_range)
+        # d_max as a 0-d float64 array for the ufuncs of every scan: a Python float operand
+        # costs each call ~0.15 us of scalar conversion; the values are the same
+        self._max_range = np.array(self.max_range)
         self.body_radius = float(body_radius)
         self.window = int(window)
         self._fast = self.window == 5 and self.rays >= 5
@@ -152,10 +155,10 @@ class FilteredScanReader:
         if not low >= self.body_radius:  # in-body or negative returns, or all NaN
             return self._slow(ranges)
         if low >= self.max_range:  # nothing in range: every median is max_range
-            return ScanReading(True, np.zeros(0, dtype=np.intp), np.zeros(0), 0, "")
+            return NO_RETURN
         mn, mx = np.minimum, np.maximum
         clean = self._clean
-        np.fmin(ranges, self.max_range, out=clean, dtype=np.float64)  # no return -> max_range
+        np.fmin(ranges, self._max_range, out=clean, dtype=np.float64)  # no return -> max_range
         head, tail_src, tail, head_src = self._wrap
         head[...] = tail_src
         tail[...] = head_src
@@ -172,7 +175,7 @@ class FilteredScanReader:
         mx(f, g, out=g)
         mx(lo3, self._last, out=lo3)
         mn(lo3, g, out=lo3)
-        mask = np.less(lo3, self.max_range, out=self._mask)
+        mask = np.less(lo3, self._max_range, out=self._mask)
         idx = mask.nonzero()[0]
         return ScanReading(True, idx, lo3.take(idx), 0, "")
 
