@@ -200,13 +200,9 @@ def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
 
     from tools.launch.controllers import with_controllers
 
-    # at the published ell 0.18 m and with static obstacles assumed (motion 0), where this
-    # scene needs the hold and the coin (at ce-cbf's own 0.14 m the robots pass without
-    # either; at 0.18 m with the motion row they back off each other and, since the
-    # clear-way rule leaves within ``progress`` of d0, livelock)
-    scene, _ = with_controllers(
-        generate("corridor-headon", 0), sets={"gp_length_scale": 0.18, "motion": 0.0}
-    )
+    # at the published ell 0.18 m, where this scene needs the hold and the coin (at
+    # ce-cbf's own 0.14 m the robots pass without either)
+    scene, _ = with_controllers(generate("corridor-headon", 0), sets={"gp_length_scale": 0.18})
     assert run_local(scene, on_step=keep)["success"]
     assert seen["modes"] <= set(MODES) and {FREE, HOLD} <= seen["modes"]
     assert "hold" in seen["events"] and seen["events"] & {"yield", "push"}
