@@ -203,7 +203,7 @@ def policy_step(
         return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
         d0 = state.d0
-        released = progressed or (way_ahead_clear and d <= d0 + config.progress)
+        released = progressed or (way_ahead_clear and d <= d0)
         if progressed:
             escapes = 0
         best, stalled = _closest_approach(state, d, dt, config.progress)
@@ -238,26 +238,19 @@ def policy_step(
 
 
 def way_ahead_matters(
-    state: PolicyState,
-    *,
-    k_cir_free: float,
-    goal_distance: float,
-    hold_threshold: float,
-    progress: float = DEFAULT_CONFIG.progress,
+    state: PolicyState, *, k_cir_free: float, goal_distance: float, hold_threshold: float
 ) -> bool:
     """Whether the answer of :func:`policy_step` from ``state`` can depend on its
     ``way_ahead_clear`` argument.
 
     It can when a hold could start (``k_cir_free > hold_threshold``: no hold while the
-    way ahead is clear) or end by a clear way ahead (a hold, with ``d <= d0 + progress``); otherwise
+    way ahead is clear) or end by a clear way ahead (a hold, with ``d <= d0``); otherwise
     the answer is the same for either value, and the caller can skip the test
     (:func:`agents.line_of_sight.way_is_clear`, ~6 us: the filter skips 655 of the 820
     tests it ran before in the nonconvex reference replay, none of swap4's).
     ``goal_in_view`` is read whenever it is True.
     """
-    return k_cir_free > hold_threshold or (
-        state.hold and goal_distance <= state.d0 + progress
-    )
+    return k_cir_free > hold_threshold or (state.hold and goal_distance <= state.d0)
 
 
 def _closest_approach(

@@ -334,11 +334,7 @@ class SafetyFilter:
         ahead = (
             goal_near
             or way_ahead_matters(
-                policy.state,
-                k_cir_free=k_free,
-                goal_distance=dist,
-                hold_threshold=p.hold_threshold,
-                progress=p.progress,
+                policy.state, k_cir_free=k_free, goal_distance=dist, hold_threshold=p.hold_threshold
             )
         ) and way_is_clear(
             self._gp.returns,  # directions * ranges, relative to the scan origin

@@ -217,15 +217,6 @@ def test_a_clear_way_ahead_ends_a_hold_no_farther_from_the_goal_than_its_start()
     assert not step(HOLDING, k=-1.0, d=0.95, ahead=True)[0].hold
 
 
-def test_a_clear_way_ahead_ends_a_hold_pushed_back_by_less_than_progress():
-    # doorway seed 1: backed off the door by the robot coming through (mechanism 11),
-    # 3 cm farther than where the hold began, it orbited to the 16 s stall
-    progress = DEFAULT_CONFIG.progress
-    assert not step(HOLDING, k=-1.0, d=1.0 + 0.9 * progress, ahead=True)[0].hold
-    assert step(HOLDING, k=-1.0, d=1.0 + 1.1 * progress, ahead=True)[0].hold
-    assert step(HOLDING, k=-1.0, d=1.0 + 0.9 * progress, ahead=False)[0].hold
-
-
 def test_a_clear_way_ahead_keeps_a_hold_that_took_the_robot_away_from_its_goal():
     # backing out of a trap: the way ahead looks free, but leads back in
     state, k = step(HOLDING, k=-1.0, d=1.2, ahead=True)
@@ -432,8 +423,8 @@ def test_a_hold_that_starts_again_soon_after_a_clear_release_resumes_its_d0():
     assert state.d0 == 1.0
     # 3 cm back from where it began, the clear way ahead ends it (d <= d0 = 1.0) ...
     assert not step(state, k=-1.0, d=0.98, ahead=True, config=RESUME)[0].hold
-    # ... which a hold begun 6 cm closer to the goal would not (more than ``progress``)
-    fresh = state._replace(d0=0.92)
+    # ... which a hold with d0 = 0.95 would not
+    fresh = state._replace(d0=0.95)
     assert step(fresh, k=-1.0, d=0.98, ahead=True, config=RESUME)[0].hold
 
 
@@ -511,6 +502,6 @@ def test_way_ahead_matters_where_a_hold_starts_or_ends_by_a_clear_way():
     assert not way_ahead_matters(free, k_cir_free=0.5, goal_distance=1.0, hold_threshold=0.99)
     assert way_ahead_matters(HOLDING, k_cir_free=0.5, goal_distance=1.0, hold_threshold=0.99)
     assert not way_ahead_matters(HOLDING, k_cir_free=0.5, goal_distance=1.1, hold_threshold=0.99)
-    # and the rule it stands for: a clear way ends this hold at d <= d0 + progress only
+    # and the rule it stands for: a clear way ends this hold at d = d0, not at d > d0
     assert not step(HOLDING, k=0.5, d=1.0, ahead=True)[0].hold
     assert step(HOLDING, k=0.5, d=1.1, ahead=True)[0].hold
