@@ -12,10 +12,10 @@ world simulates those bodies and judges arrival at that look-ahead point.
 >>> c = CeCbf(k_abs=0.1)
 >>> c.reset(seed=0)
 >>> cmd = c.step(Observation.example())
->>> round(cmd.v, 3), cmd.status
-(0.2, 'no_obstacle')
->>> round(CeCbf(k_abs=0.1, smooth=0.2).step(Observation.example()).v, 3)  # from rest
-0.026
+>>> round(cmd.v, 3), cmd.status  # from rest: the smoothness term's lag (smooth 0.2 s)
+(0.026, 'no_obstacle')
+>>> round(CeCbf(k_abs=0.1, smooth=0.0).step(Observation.example()).v, 3)  # the published cost
+0.2
 """
 
 from __future__ import annotations

@@ -66,11 +66,13 @@ class PolicyConfig:
             moves back and forth by 2-3 cm), which restarted the clock at 0.02 m.
         smooth: time constant (s) of the QP's smoothness term: the cost is
             ``|u - u_nom|^2 + (smooth / dt) |u - u_prev|^2`` (:mod:`agents.filter`);
-            0 = the published cost.
+            0 = the published cost. 0.2 s by default, with ``hold_dwell`` (docs/filter.md,
+            mechanism 9); from 0.3 s the paper trap deadlocks.
         hold_dwell: a hold starts only once its condition (``k_cir > 1 - eps_c``, the
             way ahead not clear) has held this long (s, the steps' dt added up) without
-            a break; 0 = at once, as published (the default: 0.5 s halves swap-16 s1's
-            hold switches but loses doorway s1, docs/filter-history.md).
+            a break; 0 = at once, as published. 0.2 s by default, with ``smooth``: together
+            they take swap-16 s1 from 13.7 to 8.9 hold switches per robot-minute
+            (docs/filter-history.md).
         resume_time: a hold that starts within this long (s) after a hold was ended by
             the clear way ahead resumes that hold's ``d0`` if it was farther from the
             goal (``d0 = max(d, d0_last)``): the two are one encounter. Under an
@@ -92,8 +94,8 @@ class PolicyConfig:
     still_time: float = 3.0
     yield_time: float = 3.0
     still_goal_tolerance: float = 0.1
-    smooth: float = 0.0
-    hold_dwell: float = 0.0
+    smooth: float = 0.2
+    hold_dwell: float = 0.2
     resume_time: float = 0.0
 
 

@@ -3,6 +3,7 @@ unchanged hold and standstill rules (agents/direction.py, agents/standstill.py).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,6 +16,9 @@ from agents.standstill import PUSH, YIELD, StandstillState, coin, standstill_ste
 
 DT = 0.02
 EPS_D, THRESHOLD = 0.3, 0.99
+#: the rules past the start dwell (``hold_dwell``, tested in test_filter_cecbf_policy.py):
+#: a hold starts at the first step its condition holds
+NO_DWELL = dataclasses.replace(DEFAULT_CONFIG, hold_dwell=0.0)
 
 
 def _step(policy: Policy, *, k=0.0, d=2.0, at=(0.0, 0.0), view=False, clear=False):
@@ -33,7 +37,7 @@ def _step(policy: Policy, *, k=0.0, d=2.0, at=(0.0, 0.0), view=False, clear=Fals
 
 
 def test_a_hold_begins_and_ends_by_progress():
-    policy = Policy(seed=1)
+    policy = Policy(seed=1, config=NO_DWELL)
     out = _step(policy, k=0.995, d=2.0)
     assert (out.mode, out.event, out.k_cir, out.sign) == (HOLD, "hold", 0.995, 1)
     assert _step(policy, k=0.5, d=1.9, at=(0.1, 0.0)).event == ""  # still held
@@ -42,14 +46,14 @@ def test_a_hold_begins_and_ends_by_progress():
 
 
 def test_the_goal_in_view_ends_a_hold():
-    policy = Policy(seed=1)
+    policy = Policy(seed=1, config=NO_DWELL)
     _step(policy, k=0.995)
     out = _step(policy, k=0.5, at=(0.1, 0.0), view=True, clear=True)
     assert (out.mode, out.event) == (FREE, "goal_in_view")
 
 
 def test_a_stalled_hold_turns_into_an_escape_the_other_way():
-    policy = Policy(seed=1)
+    policy = Policy(seed=1, config=NO_DWELL)
     _step(policy, k=0.995)
     out = None
     for k in range(int(DEFAULT_CONFIG.stall / DT) + 2):
@@ -61,7 +65,7 @@ def test_a_stalled_hold_turns_into_an_escape_the_other_way():
 
 
 def test_standing_still_draws_a_coin_yield_or_push():
-    policy = Policy(seed=7)
+    policy = Policy(seed=7, config=NO_DWELL)
     events = {_step(policy, k=0.2).event for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2)}
     assert events & {"yield", "push"}
     assert policy.mode in ("yield", "push")
@@ -200,9 +204,15 @@ def test_the_command_carries_the_mode_and_its_events_in_closed_loop():
 
     from tools.launch.controllers import with_controllers
 
-    # at the published ell 0.18 m, where this scene needs the hold and the coin (at
-    # ce-cbf's own 0.14 m the robots pass without either)
-    scene, _ = with_controllers(generate("corridor-headon", 0), sets={"gp_length_scale": 0.18})
+    # at the published ell 0.18 m and the published cost with holds starting at once
+    # (smooth 0, hold_dwell 0), where this scene needs the hold and the coin (at
+    # ce-cbf's own 0.14 m the robots pass without either; at 0.18 m with the default
+    # smoothness term one robot livelocks: filter-history.md, "Issue 13: the standstill
+    # radius, and smooth")
+    scene, _ = with_controllers(
+        generate("corridor-headon", 0),
+        sets={"gp_length_scale": 0.18, "smooth": 0.0, "hold_dwell": 0.0},
+    )
     assert run_local(scene, on_step=keep)["success"]
     assert seen["modes"] <= set(MODES) and {FREE, HOLD} <= seen["modes"]
     assert "hold" in seen["events"] and seen["events"] & {"yield", "push"}
@@ -212,7 +222,7 @@ def _pushing(seed: int = 2) -> Policy:
     """A policy that stood still (no hold) until its first coin said push (seed 2: tails)."""
     from agents.standstill import PUSH
 
-    policy = Policy(seed=seed)
+    policy = Policy(seed=seed, config=NO_DWELL)
     for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
         _step(policy, k=0.2)
     assert policy.standstill.mode == PUSH and policy.mode == "push"
@@ -244,7 +254,7 @@ def test_while_pushing_no_hold_starts_and_the_sense_follows_u_nom():
 def test_a_push_ends_a_running_hold_with_the_push_event_only():
     from agents.standstill import PUSH
 
-    policy = Policy(seed=2)
+    policy = Policy(seed=2, config=NO_DWELL)
     _step(policy, k=0.995)  # a hold starts; the robot stays where it is
     out = None
     for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
@@ -258,7 +268,7 @@ def test_a_push_ends_a_running_hold_with_the_push_event_only():
 def _yielding() -> Policy:
     """A policy that stood still (no hold) until its first coin said yield."""
     seed = next(s for s in range(100) if coin(s, 1))  # heads: yield
-    policy = Policy(seed=seed)
+    policy = Policy(seed=seed, config=NO_DWELL)
     for _ in range(int(DEFAULT_CONFIG.still_time / DT) + 2):
         if _step(policy, k=0.2).event == "yield":
             break

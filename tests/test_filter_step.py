@@ -91,7 +91,10 @@ def test_cbf_qp_never_circulates_or_holds():
 
 def test_head_on_approach_starts_a_hold_in_ce_cbf(variant):
     f = make(variant)
-    _, rec = f.step(wall_scan(0.18, 60), POSE, GOAL)
+    # ce-cbf starts a hold once its condition has held for hold_dwell s (0.2 s)
+    dwell = f.params.policy.hold_dwell if variant == "ce-cbf" else 0.0
+    for _ in range(round(dwell / 0.02) + 1):
+        _, rec = f.step(wall_scan(0.18, 60), POSE, GOAL, dt=0.02)
     assert rec.k_cir > 0.99
     assert rec.hold == (variant in ("ce-cbf", "ce-cbf-paper"))
 
