@@ -2,27 +2,17 @@
 with dh/dt the fall of h at the look-ahead point since a GP at least
 ``agents.filter.MOTION_WINDOW`` s old."""
 
-import math
-
 import numpy as np
 import pytest
 
 from agents.filter import MOTION_WINDOW, SafetyFilter
 from agents.params import FilterParams
+from tests.scans import wall_ahead
 from tools.launch.controllers import with_controllers
 from tools.launch.local import run_local
 from tools.suite.families import generate
 
 RAYS, RANGE, DT = 360, 0.5, 0.02
-
-
-def wall_at(x: float) -> np.ndarray:
-    """Ranges (m) from the origin, heading 0, to the wall x = const ahead; inf elsewhere."""
-    a = np.arange(RAYS) * (2 * math.pi / RAYS)
-    c = np.cos(a)
-    with np.errstate(divide="ignore"):
-        r = np.where(c > 0, x / c, np.inf)
-    return np.where(r < RANGE, r, np.inf)
 
 
 def drive(motion: float, walls: list[float]):
@@ -31,7 +21,7 @@ def drive(motion: float, walls: list[float]):
     f = SafetyFilter(FilterParams(motion=motion), rays=RAYS, max_range=RANGE)
     rec = None
     for x in walls:
-        _, rec = f.step(wall_at(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
+        _, rec = f.step(wall_ahead(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
     return rec
 
 
@@ -70,8 +60,8 @@ def test_the_paper_variant_ignores_motion():
     f = SafetyFilter(FilterParams(variant="ce-cbf-paper"), rays=RAYS, max_range=RANGE)
     g = SafetyFilter(FilterParams(variant="ce-cbf-paper", motion=0.0), rays=RAYS, max_range=RANGE)
     for x in walls:
-        _, a = f.step(wall_at(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
-        _, b = g.step(wall_at(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
+        _, a = f.step(wall_ahead(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
+        _, b = g.step(wall_ahead(x), (0.0, 0.0, 0.0), (2.0, 0.0), dt=DT)
     np.testing.assert_array_equal(a.u, b.u)
 
 

@@ -9,32 +9,26 @@ import pytest
 from agents import gp
 from agents.filter import SafetyFilter
 from agents.params import FilterParams
+from tests.scans import wall_ahead
 
 RAYS, RANGE = 360, 0.5
 POSE, GOAL = (0.0, 0.0, 0.3), (2.0, 0.5)
 
 
-def wall_ahead(x: float = 0.3) -> np.ndarray:
-    """Ranges (m) from the origin to the wall x = const: a robot facing it."""
-    a = np.arange(RAYS) * (2 * math.pi / RAYS)
-    c = np.cos(a)
-    with np.errstate(divide="ignore"):
-        r = np.where(c > 0, x / c, np.inf)
-    return np.where(r < RANGE, r, np.inf)
-
-
 def h_at(rec, point, p: FilterParams) -> float:
     q = np.asarray(point, dtype=float).reshape(1, 2)
     return float(
-        gp.evaluate(rec.points, rec.beta, q, length_scale=p.length_scale, robot_radius=0.1)[0]
+        gp.evaluate(
+            rec.points, rec.beta, q, length_scale=p.length_scale, robot_radius=p.robot_radius
+        )[0]
     )
 
 
 def two_steps(predict: float):
     p = FilterParams(predict=predict)
     f = SafetyFilter(p, rays=RAYS, max_range=RANGE)
-    _, first = f.step(wall_ahead(), POSE, GOAL, dt=0.02)
-    _, second = f.step(wall_ahead(), POSE, GOAL, dt=0.02)
+    _, first = f.step(wall_ahead(0.3), POSE, GOAL, dt=0.02)
+    _, second = f.step(wall_ahead(0.3), POSE, GOAL, dt=0.02)
     return p, first, second
 
 
