@@ -145,9 +145,10 @@ def test_the_recorded_filter_records_carry_the_modes_of_the_in_process_run(tmp_p
 
     from tools.launch.controllers import with_controllers
 
-    # at the published ell 0.18 m and with static obstacles assumed (the default before
-    # issue 13's last changes), where swap4 passes through every mode (at ce-cbf's own
-    # 0.14 m the robots only hold, and at 0.18 m with the motion row they do not arrive)
+    # at the published ell 0.18 m and with static obstacles assumed (with the smoothness
+    # term and the hold dwell of today's default), where swap4 passes through every mode
+    # (at ce-cbf's own 0.14 m the robots only hold, and at 0.18 m with the motion row they
+    # do not arrive)
     sets = {"gp_length_scale": 0.18, "motion": 0.0}
     scenario, _ = with_controllers(load_scenario("swap4"), sets=sets)
     run_local(scenario, on_step=keep)
