@@ -51,8 +51,11 @@ def test_headon2_completes_under_the_acl_and_is_recorded_whole(tmp_path: Path, w
                     log=tmp_path / f"agent-{r}.log",
                 )
             )
+        # --await-recorder, as `zencbf run` starts its world: without it the world may
+        # run before the recorder's subscriptions exist (a CI run recorded only
+        # /zencbf/events on the ros2 wire)
         world = spawn(
-            *("world", str(scenario_file), "--summary", str(summary)),
+            *("world", str(scenario_file), "--summary", str(summary), "--await-recorder"),
             *("--zenoh-config", str(conf("world")), "--wait-agents", "60", "--wire", wire),
             log=tmp_path / "world.log",
         )
