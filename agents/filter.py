@@ -277,6 +277,17 @@ class SafetyFilter:
 
     # ------------------------------------------------------------------------
     def _refuse(self, status: str, reason: str, n_invalid: int = 0) -> StepRecord:
+        """The record of a refused step, whose command is a stop (v = omega = 0).
+
+        The filter remembers that stop as its last input and command, so the next step's
+        prediction shift, smoothness target and rate bands start from rest, as the robot
+        does; the older GPs of the motion row age by this step's dt, so the next fall of h
+        is a rate over the time really passed.
+        """
+        self._prev_u = (0.0, 0.0)
+        self._prev_cmd = (0.0, 0.0)
+        for item in self._past_gp:
+            item[0] += self._dt
         return StepRecord(
             variant=self.params.variant,
             status=status,
