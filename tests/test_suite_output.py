@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import io
 import json
+import subprocess
+from pathlib import Path
 
 from tools.suite.suite import (
     ProgressBar,
     aggregate,
+    machine,
     markdown_report,
     markdown_table,
     overview_table,
@@ -131,6 +134,30 @@ def test_report_names_the_machine_and_the_command():
     text = markdown_report(aggregate(RESULTS), meta)
     assert "`zencbf suite --quick`" in text and "Some CPU, 2 cores" in text
     assert "commit abc1234" in text and "4/4 runs" in text and "(partial)" not in text
+
+
+def test_the_machine_stamp_names_uncommitted_changes_to_the_code_that_runs(tmp_path):
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    (tmp_path / "agents").mkdir()
+    (tmp_path / "agents" / "filter.py").write_text("A = 1\n")
+    (tmp_path / "README.md").write_text("r\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    assert machine(tmp_path)["uncommitted"] == []
+    (tmp_path / "agents" / "filter.py").write_text("A = 2\n")
+    (tmp_path / "README.md").write_text("changed, but not code that runs\n")
+    assert machine(tmp_path)["uncommitted"] == ["agents/filter.py"]
+
+
+def test_this_checkout_is_the_one_stamped():
+    here = Path(__file__).resolve().parents[1]
+    head = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True
+    ).stdout.strip()
+    assert machine()["commit"] == (head or None)
 
 
 def test_json_holds_meta_rows_and_every_runs_summary(tmp_path):

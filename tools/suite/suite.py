@@ -341,9 +341,12 @@ def overview_table(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
-def machine() -> dict:
+def machine(root: Path | None = None) -> dict:
     """Where the suite ran: CPU model, cores, OS, Python, git commit, and the
-    uncommitted Python files under agents/, world/ and schemas/ (they change results)."""
+    uncommitted Python files under agents/, world/ and schemas/ (they change results).
+
+    ``root``: the checkout whose commit and changes are read (default: the one this
+    module is in)."""
     cpu = platform.processor() or ""
     with contextlib.suppress(OSError):
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -352,7 +355,9 @@ def machine() -> dict:
                 break
     commit, dirty = None, []
     with contextlib.suppress(OSError, subprocess.SubprocessError):
-        here = Path(__file__).resolve().parent.parent
+        # the checkout's root: git reads the pathspecs below relative to it (from tools/
+        # they named nothing, and every run said "no uncommitted files")
+        here = root or Path(__file__).resolve().parents[2]
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True
         ).stdout.strip()
