@@ -20,7 +20,10 @@ pytestmark = pytest.mark.stack
 def test_viewer_stays_after_the_run_until_ctrl_c(tmp_path):
     port = str(free_port())
     pid, fd = pty.fork()
-    if pid == 0:  # the child: zencbf run on a terminal
+    if pid == 0:  # the child: zencbf run on a terminal, where Ctrl-C interrupts
+        # (a test runner started in the background ignores SIGINT, and its children
+        # inherit that: the run would never see the Ctrl-C below)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
         os.execv(
             sys.executable,
             [
@@ -56,7 +59,19 @@ def test_viewer_stays_after_the_run_until_ctrl_c(tmp_path):
                 os.kill(pid, signal.SIGINT)
                 interrupted = True
     finally:
-        _, status = os.waitpid(pid, 0)
+        # a failure above, or a run that never asks for Ctrl-C, must not leave the child
+        # running and this test waiting for it
+        for sig in (signal.SIGINT, signal.SIGKILL):
+            done, status = os.waitpid(pid, os.WNOHANG)
+            deadline = time.monotonic() + 10
+            while not done and time.monotonic() < deadline:
+                time.sleep(0.1)
+                done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            os.kill(pid, sig)
+        else:
+            _, status = os.waitpid(pid, 0)
     text = out.decode(errors="replace")
     assert interrupted, text
     assert "headon2: success" in text
