@@ -367,11 +367,43 @@ class SafetyFilter:
             goal_in_view=ahead and goal_near,
             way_ahead_clear=ahead,
         )
-        self._event = out.event
-        state = policy.state
+        self._note_policy(out.event)
+        return out.k_cir
+
+    def _note_policy(self, event: str) -> None:
+        """Keep this step's policy event, and the hold state, after a policy step."""
+        self._event = event
+        state = self.policy.state
         if state.hold != self.hold_state.hold or state.d0 != self.hold_state.d0:
             self.hold_state = HoldState(state.hold, state.d0)  # ~0.4 us: only on a change
-        return out.k_cir
+
+    def _policy_free_step(
+        self, dist: float, unom: tuple[float, float], robot: tuple[float, float]
+    ) -> None:
+        """The ce-cbf policy on a step with nothing in range, whose input is u_nom's
+        (:meth:`_free_step`): the policy's clocks run, so a hold still ends by a stall
+        after ``stall * 2**escapes`` s without progress (mechanism 4), and its release
+        rules apply with the way ahead clear, as the LiDAR sees it. No hold starts
+        (``k_cir_free`` = 0: there is nothing to circulate round). Before, the policy did
+        not run while nothing was in range: a hold was frozen there, and a robot that
+        lost the wall it followed held on far beyond the stall time (doorway s8, 30 s).
+
+        ``dist`` the goal distance (m), ``unom`` (m/s), ``robot`` the centre (m).
+        """
+        p = self.params
+        out = self.policy.step(
+            k_cir_free=0.0,
+            goal_distance=dist,
+            unom=unom,
+            grad=(0.0, 0.0),
+            robot=robot,
+            dt=self._dt,
+            hold_release=p.hold_release,
+            hold_threshold=p.hold_threshold,
+            goal_in_view=dist + self._reach <= self.max_range,
+            way_ahead_clear=True,
+        )
+        self._note_policy(out.event)
 
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
         """One step (the public :meth:`step` times it): inputs read, then free space or the
@@ -412,6 +444,8 @@ class SafetyFilter:
             self._limits = self._speed_limits = None
         if len(reading.rays) == 0:
             self._past_gp.clear()
+            if self.spec.policy:
+                self._policy_free_step(math.hypot(px - gxg, py - gyg), unom, (px, py))
             step = self._free_step(unom)
         else:
             # the heading's cos and sin above, or the scan's own
