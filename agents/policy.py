@@ -106,6 +106,7 @@ class Policy:
         hold_threshold: float,
         goal_in_view: bool,
         way_ahead_clear: bool,
+        hold_sense: int = 0,
     ) -> PolicyOutput:
         """One step (arguments as :func:`agents.direction.policy_step`; ``robot`` is the
         centre (m), for the standstill rule)."""
@@ -151,6 +152,7 @@ class Policy:
             config=cfg,
             may_hold=still != PUSH,
             may_release=still != YIELD,
+            hold_sense=hold_sense,
         )
         events = (
             _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
