@@ -10,7 +10,8 @@ them in the filter's order and names what the robot is doing and what changed:
 mode      meaning
 ========  =================================================================
 free      no hold: k_cir from the published formula, the sense from u_nom
-hold      a hold (k_cir = 1, sense +pi/2) begun with no stalled hold before
+hold      a hold (k_cir = 1, sense +pi/2, or the scan's with ``hold_edges``)
+          begun with no stalled hold before
 escape    a hold after a stalled hold: the other sense, doubled patience
 yield     the standstill coin said yield: held for ``yield_time`` s (the
           hold rule runs with ``may_release=False``: no release while it lasts)
