@@ -82,11 +82,6 @@ class PolicyConfig:
             "the head-on corridor under the Burger limits"). 0 = off (the default: at
             1 s corridor-headon passes under the Burger limits, but the ideal world
             loses corridor-headon s1 and mixed s0).
-        hold_edges: 1 = a first hold (no stall since the last progress) takes the
-            sense toward the only end of the obstacle ahead that the scan shows
-            (:mod:`agents.scan_edges`, mechanism 13); 0 (the default) = +pi/2 for every
-            robot. On, the doorway gets shorter and dense swaps fail
-            (docs/filter-history.md).
     """
 
     tie: float = 0.2
@@ -102,7 +97,6 @@ class PolicyConfig:
     smooth: float = 0.2
     hold_dwell: float = 0.2
     resume_time: float = 0.0
-    hold_edges: float = 0.0
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -123,9 +117,6 @@ class PolicyState(NamedTuple):
             not holding (a hold starts once it reaches ``hold_dwell``).
         since_clear: time (s) since a hold was last ended by the clear way ahead
             (inf: none since the last hold of another ending); ``d0`` is that hold's.
-        base: the sense of the first hold since ``escapes`` was last 0 (+1 unless
-            ``hold_sense`` said otherwise); the hold after the n-th stall turns
-            ``base (-1)**n``.
     """
 
     hold: bool = False
@@ -136,7 +127,6 @@ class PolicyState(NamedTuple):
     escapes: int = 0
     pending: float = 0.0
     since_clear: float = math.inf
-    base: int = 1
 
 
 def pick_sign(
@@ -175,7 +165,6 @@ def policy_step(
     config: PolicyConfig = DEFAULT_CONFIG,
     may_hold: bool = True,
     may_release: bool = True,
-    hold_sense: int = 0,
 ) -> tuple[PolicyState, float]:
     """One step of the policy: the new state and the k_cir to use.
 
@@ -198,16 +187,12 @@ def policy_step(
             running hold is the yield's and lasts as long as the yield does, whatever
             the release rules say (the stall clock still runs, ``d0`` stays); the
             rules apply to it again once the yield is over.
-        hold_sense: +1 or -1: the sense a first hold starting now takes (mechanism
-            13, :mod:`agents.scan_edges`); 0: +1, as for every robot.
     """
     d = goal_distance
     escapes = state.escapes
     if state.hold and not may_release:
         best, stalled = _closest_approach(state, d, dt, config.progress)
-        return PolicyState(
-            True, state.d0, state.sign, best, stalled, escapes, base=state.base
-        ), 1.0
+        return PolicyState(True, state.d0, state.sign, best, stalled, escapes), 1.0
     # Real progress: eps_d (or half the way, below 2 eps_d) closer to the goal than where
     # the last hold began. Only that forgets earlier stalls, whether it ends a hold or
     # comes after one; a hold left by a clear way ahead, or by the goal coming into view,
@@ -217,7 +202,7 @@ def policy_step(
         escapes = 0
     if goal_in_view:
         picked = pick_sign(unom[0], unom[1], grad[0], grad[1], tie=config.tie, current=state.sign)
-        return PolicyState(False, state.d0, picked, escapes=escapes, base=state.base), k_cir_free
+        return PolicyState(False, state.d0, picked, escapes=escapes), k_cir_free
     if state.hold:
         d0 = state.d0
         released = progressed or (way_ahead_clear and d <= d0)
@@ -229,32 +214,28 @@ def policy_step(
             released = True
             escapes += 1
         if not released:
-            return PolicyState(True, d0, state.sign, best, stalled, escapes, base=state.base), 1.0
+            return PolicyState(True, d0, state.sign, best, stalled, escapes), 1.0
         # Ended by the clear way ahead (not by progress, not by a stall): a hold that
         # starts again within resume_time s resumes this one's d0.
         since_clear = math.inf if progressed or stall_ended else 0.0
-        state = PolicyState(
-            False, d0, state.sign, escapes=escapes, since_clear=since_clear, base=state.base
-        )
+        state = PolicyState(False, d0, state.sign, escapes=escapes, since_clear=since_clear)
     else:
         since_clear = state.since_clear + dt
     pending = 0.0
     if may_hold and k_cir_free > hold_threshold and not way_ahead_clear:
         pending = state.pending + dt
-        # Every robot holds with +pi/2 first (or hold_sense's); after the n-th stalled
-        # hold, the other way.
-        base = (hold_sense or 1) if escapes == 0 else state.base
-        sign = -base if escapes % 2 else base
+        # Every robot holds with +pi/2 first; after the n-th stalled hold, the other way.
+        sign = -1 if escapes % 2 else 1
         if pending >= config.hold_dwell - 1e-9:
             d0 = d
             if since_clear < config.resume_time and state.d0 > d:
                 d0 = state.d0
-            return PolicyState(True, d0, sign, d, 0.0, escapes, base=base), k_cir_free
+            return PolicyState(True, d0, sign, d, 0.0, escapes), k_cir_free
     picked = pick_sign(unom[0], unom[1], grad[0], grad[1], tie=config.tie, current=state.sign)
     # positional, best and stalled their defaults (NaN, 0): the keyword form costs ~0.15 us
     # more on this, the commonest path (and *unom, *grad in the call above ~0.2 us)
     return PolicyState(
-        False, state.d0, picked, math.nan, 0.0, escapes, pending, since_clear, state.base
+        False, state.d0, picked, math.nan, 0.0, escapes, pending, since_clear
     ), k_cir_free
 
 
@@ -296,8 +277,7 @@ def yield_or_push(
     """
     if mode > 0:
         if not state.hold:
-            base = state.base if state.escapes else 1
-            sign = -base if state.escapes % 2 else base
+            sign = -1 if state.escapes % 2 else 1
             state = state._replace(
                 hold=True, d0=goal_distance, best=goal_distance, stalled=0.0, sign=sign
             )

@@ -55,7 +55,6 @@ from agents.params import FilterParams
 from agents.policy import Policy
 from agents.qp import CbfQp, best_along, solve_exact
 from agents.scan import RayTable, read_scan
-from agents.scan_edges import edge_sense, run_ends
 from agents.scan_filter import FilteredScanReader
 from agents.unicycle import si_to_unicycle
 
@@ -211,7 +210,6 @@ class SafetyFilter:
         )  # fmt: skip
         self._origin = np.zeros(2)  # scan origin (m), reused buffer
         self._limited = params.limited
-        self._edges = self.policy_config.hold_edges > 0.0
         self.seed = int(seed)
         self.reset()
 
@@ -357,11 +355,7 @@ class SafetyFilter:
             max_range=self.max_range,
             partial=True,
         )
-        sense = 0
-        if self._edges and k_free > p.hold_threshold and not policy.state.hold:
-            sense = self._hold_sense(origin, goal)  # a hold may start: mechanism 13
         out = policy.step(
-            hold_sense=sense,
             k_cir_free=k_free,
             goal_distance=dist,
             unom=unom,
@@ -382,22 +376,6 @@ class SafetyFilter:
         state = self.policy.state
         if state.hold != self.hold_state.hold or state.d0 != self.hold_state.d0:
             self.hold_state = HoldState(state.hold, state.d0)  # ~0.4 us: only on a change
-
-    def _hold_sense(self, origin: tuple[float, float], goal: tuple[float, float]) -> int:
-        """Mechanism 13: the sense toward the only end of the obstacle across the way to
-        the goal that this step's scan shows (:mod:`agents.scan_edges`), or 0. ``origin``
-        the scan's and ``goal`` in m, world frame."""
-        reading = self._reading
-        bearing = math.atan2(goal[1] - origin[1], goal[0] - origin[0]) - self._scan_heading
-        ends = run_ends(
-            reading.rays,
-            reading.ranges,
-            n_rays=self.rays,
-            goal_bearing=bearing,
-            max_range=self.max_range,
-            gap=2.0 * self._reach,
-        )
-        return edge_sense(ends)
 
     def _policy_free_step(
         self, dist: float, unom: tuple[float, float], robot: tuple[float, float]
@@ -450,7 +428,6 @@ class SafetyFilter:
             reading = read_scan(ranges, rays=self.rays, max_range=self.max_range)
         if not reading.ok:
             return self._refuse("bad_scan", reading.reason, reading.n_invalid)
-        self._reading, self._scan_heading = reading, sth
 
         cos_th = math.cos(th)
         sin_th = math.sin(th)

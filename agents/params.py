@@ -95,10 +95,10 @@ class FilterParams:
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
             dropped and a circular median over ``k`` rays.
         tie, stall, progress, release_fraction, sight_margin, climb, still_distance,
-            still_time, yield_time, still_goal_tolerance, smooth, hold_dwell, resume_time,
-            hold_edges: the ``ce-cbf`` policy's numbers
-            (:class:`agents.direction.PolicyConfig`, which holds their defaults and
-            meaning; :attr:`policy`); the other variants ignore them.
+            still_time, yield_time, still_goal_tolerance, smooth, hold_dwell, resume_time: the
+            ``ce-cbf`` policy's
+            numbers (:class:`agents.direction.PolicyConfig`, which holds their
+            defaults and meaning; :attr:`policy`); the other variants ignore them.
     """
 
     variant: str = "ce-cbf"
@@ -137,7 +137,6 @@ class FilterParams:
     smooth: float = _POLICY.smooth
     hold_dwell: float = _POLICY.hold_dwell
     resume_time: float = _POLICY.resume_time
-    hold_edges: float = _POLICY.hold_edges
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -269,7 +268,6 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "smooth": (0.0, math.inf, True, False),
     "hold_dwell": (0.0, math.inf, True, False),
     "resume_time": (0.0, math.inf, True, False),
-    "hold_edges": (0.0, 1.0, True, True),
 }
 #: The fields of FilterParams that make its :attr:`FilterParams.policy`.
 _POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))
@@ -306,8 +304,6 @@ def _validate(p: FilterParams) -> None:
         if not (ok_lo and ok_hi):
             raise ParamError(f"{name} must be in {allowed}; got {value!r}")
         object.__setattr__(p, name, value)
-    if p.hold_edges not in (0.0, 1.0):
-        raise ParamError(f"hold_edges must be 0 (off) or 1 (on); got {p.hold_edges!r}")
 
 
 def _is_real(value: Any) -> bool:

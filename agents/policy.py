@@ -10,8 +10,7 @@ them in the filter's order and names what the robot is doing and what changed:
 mode      meaning
 ========  =================================================================
 free      no hold: k_cir from the published formula, the sense from u_nom
-hold      a hold (k_cir = 1, sense +pi/2, or the scan's with ``hold_edges``)
-          begun with no stalled hold before
+hold      a hold (k_cir = 1, sense +pi/2) begun with no stalled hold before
 escape    a hold after a stalled hold: the other sense, doubled patience
 yield     the standstill coin said yield: held for ``yield_time`` s (the
           hold rule runs with ``may_release=False``: no release while it lasts)
@@ -107,7 +106,6 @@ class Policy:
         hold_threshold: float,
         goal_in_view: bool,
         way_ahead_clear: bool,
-        hold_sense: int = 0,
     ) -> PolicyOutput:
         """One step (arguments as :func:`agents.direction.policy_step`; ``robot`` is the
         centre (m), for the standstill rule)."""
@@ -153,7 +151,6 @@ class Policy:
             config=cfg,
             may_hold=still != PUSH,
             may_release=still != YIELD,
-            hold_sense=hold_sense,
         )
         events = (
             _hold_events(before, state, goal_distance, hold_release, cfg, goal_in_view)
