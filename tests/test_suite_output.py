@@ -123,6 +123,12 @@ def test_overview_has_families_as_lines_and_variants_as_columns():
     assert _cells(lines[3]) == ["doorway", "100 % (0)", "0 % (1)"]
 
 
+def test_overview_says_how_many_runs_did_not_start():
+    not_run = {**_result("ce-cbf", "swap-2", 1, False), "metrics": {"ran": False, "success": False}}
+    lines = overview_table(aggregate([RESULTS[0], not_run])).splitlines()
+    assert _cells(lines[2]) == ["swap-2", "50 % (0), 1 of 2 did not run"]
+
+
 def test_report_names_the_machine_and_the_command():
     meta = {
         "command": "zencbf suite --quick",

@@ -324,7 +324,8 @@ def markdown_table(rows: Sequence[dict]) -> str:
 
 
 def overview_table(rows: Sequence[dict]) -> str:
-    """Success % (contacts) with families as lines and variants as columns."""
+    """Success % (contacts) with families as lines and variants as columns; a cell
+    whose runs did not all start (a refused scenario or parameter) says how many."""
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     families = list(dict.fromkeys(r["family"] for r in rows))
     cell = {(r["variant"], r["family"]): r for r in rows}
@@ -336,7 +337,13 @@ def overview_table(rows: Sequence[dict]) -> str:
         cells = []
         for v in variants:
             r = cell.get((v, f))
-            cells.append("" if r is None else f"{r['success_pct']:.0f} % ({r['contacts']})")
+            if r is None:
+                cells.append("")
+                continue
+            text = f"{r['success_pct']:.0f} % ({r['contacts']})"
+            if r["errors"]:  # a run that never started is not a run the filter failed
+                text += f", {r['errors']} of {r['runs']} did not run"
+            cells.append(text)
         lines.append(f"| {f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -848,7 +855,8 @@ def main(args: argparse.Namespace) -> int:
         return 130
     failed = [r for r in results if r["variant"] in required and not r["metrics"]["success"]]
     for r in failed:
-        print(f"failed: {r['variant']} {r['family']} seed {r['seed']}", file=sys.stderr)
+        what = "failed" if r["metrics"]["ran"] else "did not run (see its error above)"
+        print(f"{what}: {r['variant']} {r['family']} seed {r['seed']}", file=sys.stderr)
     return 1 if failed else 0
 
 
