@@ -282,12 +282,10 @@ class SafetyFilter:
         The filter remembers that stop as its last input and command, so the next step's
         prediction shift, smoothness target and rate bands start from rest, as the robot
         does; the older GPs of the motion row age by this step's dt, so the next fall of h
-        is a rate over the time really passed.
+        is a rate over the time really passed (:meth:`_step` ages them on every step).
         """
         self._prev_u = (0.0, 0.0)
         self._prev_cmd = (0.0, 0.0)
-        for item in self._past_gp:
-            item[0] += self._dt
         return StepRecord(
             variant=self.params.variant,
             status=status,
@@ -355,7 +353,23 @@ class SafetyFilter:
             max_range=self.max_range,
             partial=True,
         )
-        out = policy.step(
+        return self._run_policy(k_free, dist, unom, grad, robot, ahead, ahead and goal_near)
+
+    def _run_policy(
+        self,
+        k_free: float,
+        dist: float,
+        unom: tuple[float, float],
+        grad: tuple[float, float],
+        robot: tuple[float, float],
+        way_ahead_clear: bool,
+        goal_in_view: bool,
+    ) -> float:
+        """One step of the policy (:meth:`agents.policy.Policy.step`, its arguments as
+        there; ``dist`` m, ``unom`` m/s, ``grad`` 1/m, ``robot`` m): keeps its event and
+        the hold state, and returns the k_cir to use."""
+        p = self.params
+        out = self.policy.step(
             k_cir_free=k_free,
             goal_distance=dist,
             unom=unom,
@@ -364,51 +378,24 @@ class SafetyFilter:
             dt=self._dt,
             hold_release=p.hold_release,
             hold_threshold=p.hold_threshold,
-            goal_in_view=ahead and goal_near,
-            way_ahead_clear=ahead,
+            goal_in_view=goal_in_view,
+            way_ahead_clear=way_ahead_clear,
         )
-        self._note_policy(out.event)
-        return out.k_cir
-
-    def _note_policy(self, event: str) -> None:
-        """Keep this step's policy event, and the hold state, after a policy step."""
-        self._event = event
+        self._event = out.event
         state = self.policy.state
         if state.hold != self.hold_state.hold or state.d0 != self.hold_state.d0:
             self.hold_state = HoldState(state.hold, state.d0)  # ~0.4 us: only on a change
-
-    def _policy_free_step(
-        self, dist: float, unom: tuple[float, float], robot: tuple[float, float]
-    ) -> None:
-        """The ce-cbf policy on a step with nothing in range, whose input is u_nom's
-        (:meth:`_free_step`): the policy's clocks run, so a hold still ends by a stall
-        after ``stall * 2**escapes`` s without progress (mechanism 4), and its release
-        rules apply with the way ahead clear, as the LiDAR sees it. No hold starts
-        (``k_cir_free`` = 0: there is nothing to circulate round). Before, the policy did
-        not run while nothing was in range: a hold was frozen there, and a robot that
-        lost the wall it followed held on far beyond the stall time (doorway s8, 30 s).
-
-        ``dist`` the goal distance (m), ``unom`` (m/s), ``robot`` the centre (m).
-        """
-        p = self.params
-        out = self.policy.step(
-            k_cir_free=0.0,
-            goal_distance=dist,
-            unom=unom,
-            grad=(0.0, 0.0),
-            robot=robot,
-            dt=self._dt,
-            hold_release=p.hold_release,
-            hold_threshold=p.hold_threshold,
-            goal_in_view=dist + self._reach <= self.max_range,
-            way_ahead_clear=True,
-        )
-        self._note_policy(out.event)
+        return out.k_cir
 
     def _step(self, ranges, pose, goal, scan_pose) -> StepRecord:
         """One step (the public :meth:`step` times it): inputs read, then free space or the
         GP and the QP (docs/algorithm.md sections 1-7)."""
         p = self.params
+        # the older GPs of the motion row age by this step's dt, whatever the step does
+        # (a refused step too: the next fall of h is a rate over the time really passed)
+        dt = self._dt
+        for item in self._past_gp:
+            item[0] += dt
         try:
             px, py, th = map(float, pose)
             gxg, gyg = map(float, goal)
@@ -445,7 +432,14 @@ class SafetyFilter:
         if len(reading.rays) == 0:
             self._past_gp.clear()
             if self.spec.policy:
-                self._policy_free_step(math.hypot(px - gxg, py - gyg), unom, (px, py))
+                # Nothing in range: the policy's clocks still run, so a hold still ends by
+                # a stall after stall * 2**escapes s (mechanism 4), and its release rules
+                # apply with the way ahead clear; no hold starts (k_cir_free = 0: nothing
+                # to go round). Before, a hold froze here: a robot that lost the wall it
+                # followed held on far beyond the stall time (doorway s8, 30 s).
+                dist = math.hypot(px - gxg, py - gyg)
+                goal_near = dist + self._reach <= self.max_range
+                self._run_policy(0.0, dist, unom, (0.0, 0.0), (px, py), True, goal_near)
             step = self._free_step(unom)
         else:
             # the heading's cos and sin above, or the scan's own
@@ -623,9 +617,7 @@ class SafetyFilter:
         # point fell (1/s) since the newest GP at least MOTION_WINDOW s old
         h_row = h
         if p.motion and spec.policy:
-            past, dt = self._past_gp, self._dt
-            for item in past:
-                item[0] += dt
+            past = self._past_gp  # aged by this step's dt in _step
             while len(past) > 1 and past[1][0] >= MOTION_WINDOW - 1e-9:
                 past.popleft()  # the newest GP at least MOTION_WINDOW s old stays first
             if past:
