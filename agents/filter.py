@@ -282,10 +282,13 @@ class SafetyFilter:
         The filter remembers that stop as its last input and command, so the next step's
         prediction shift, smoothness target and rate bands start from rest, as the robot
         does; the older GPs of the motion row age by this step's dt, so the next fall of h
-        is a rate over the time really passed (:meth:`_step` ages them on every step).
+        is a rate over the time really passed (:meth:`_step` ages them on every step), and
+        the policy's clocks count it (:meth:`agents.policy.Policy.elapse`).
         """
         self._prev_u = (0.0, 0.0)
         self._prev_cmd = (0.0, 0.0)
+        if self.spec.policy:
+            self.policy.elapse(self._dt)
         return StepRecord(
             variant=self.params.variant,
             status=status,

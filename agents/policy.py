@@ -56,7 +56,7 @@ from agents.direction import (
     policy_step,
     yield_or_push,
 )
-from agents.standstill import PUSH, YIELD, StandstillState, standstill_step
+from agents.standstill import NONE, PUSH, YIELD, StandstillState, standstill_step
 
 #: The modes, as recorded.
 FREE, HOLD, ESCAPE, YIELDING, PUSHING = "free", "hold", "escape", "yield", "push"
@@ -173,6 +173,28 @@ class Policy:
         else:
             self.mode = FREE
         return PolicyOutput(k_cir, state.sign, self.mode, "+".join(events) if events else "")
+
+    def elapse(self, dt: float) -> None:
+        """A step the filter refused (no usable scan or pose; it commands a stop): its
+        ``dt`` s still pass on the policy's clocks, and no rule is applied.
+
+        A running hold's stall clock runs (a hold still ends by a stall ``stall *
+        2**escapes`` s after its last closest approach, judged at the next usable step),
+        a yield or push runs down and ends when its time is out, and the time since a
+        clear-way release grows. The hold dwell's count starts again: its condition has to
+        hold without a break, and a refused step does not show it. Where the robot stands
+        is not known, so the standstill clock does not move.
+        """
+        state, still = self.state, self.standstill
+        self.state = state._replace(
+            stalled=state.stalled + dt if state.hold else state.stalled,
+            pending=0.0,
+            since_clear=state.since_clear + dt,
+        )
+        left = max(0.0, still.left - dt)
+        self.standstill = still._replace(left=left, mode=still.mode if left > 0.0 else NONE)
+        if self.mode in (YIELDING, PUSHING) and left == 0.0:
+            self.mode = (ESCAPE if self.state.escapes else HOLD) if self.state.hold else FREE
 
 
 def _hold_events(

@@ -52,3 +52,55 @@ def test_a_refused_step_still_counts_its_time_in_the_fall_of_h():
     (unmoved,) = run([wall_ahead(0.35)], **params)  # no fall of h seen at all
     np.testing.assert_allclose(with_refusal.u, direct.u, atol=1e-9)
     assert np.hypot(*(direct.u - unmoved.u)) > 1e-3  # the fall changes the command
+
+
+def holding_filter(**params):
+    """A ce-cbf filter whose robot stands before a wall across the straight way to its
+    goal, stepped until its hold has begun (the pose does not change: no progress)."""
+    f = SafetyFilter(FilterParams(**params), rays=RAYS, max_range=RANGE)
+    for _ in range(20):
+        f.step(wall_ahead(0.2), (0.0, 0.0, 0.0), (2.0, 0.0), dt=0.02)
+    assert f.policy.state.hold
+    return f
+
+
+def test_a_refused_step_runs_the_stall_clock_of_a_running_hold():
+    f = holding_filter()
+    before = f.policy.state.stalled
+    for _ in range(10):
+        _, rec = f.step(BAD_SCAN, (0.0, 0.0, 0.0), (2.0, 0.0), dt=0.05)
+        assert rec.status == "bad_scan" and rec.mode == "hold"
+    assert f.policy.state.hold
+    assert f.policy.state.stalled == pytest.approx(before + 0.5)
+
+
+def test_a_hold_ends_by_its_stall_at_the_same_time_with_refused_steps_in_between():
+    """Every other step refused: the stall still ends the hold after ``stall`` s without
+    a closest approach, on the first usable step past it."""
+
+    def stall_time(refuse_every_other: bool) -> float:
+        f = holding_filter(stall=1.0)
+        t = 0.0
+        for k in range(200):
+            scan = BAD_SCAN if refuse_every_other and k % 2 else wall_ahead(0.2)
+            _, rec = f.step(scan, (0.0, 0.0, 0.0), (2.0, 0.0), dt=0.02)
+            t += 0.02
+            if "stall" in rec.event:
+                return t
+        raise AssertionError("the hold never stalled")
+
+    plain, refused = stall_time(False), stall_time(True)
+    assert 0.5 < plain <= 1.0  # the hold began 0.2 s before the loop
+    assert refused == pytest.approx(plain, abs=0.021)  # at most one step later
+
+
+def test_a_yield_runs_out_during_refused_steps():
+    from agents.standstill import YIELD
+
+    f = holding_filter()
+    f.policy.standstill = f.policy.standstill._replace(mode=YIELD, left=0.1)
+    f.policy.mode = "yield"
+    _, rec = f.step(BAD_SCAN, (0.0, 0.0, 0.0), (2.0, 0.0), dt=0.06)
+    assert rec.mode == "yield"
+    _, rec = f.step(BAD_SCAN, (0.0, 0.0, 0.0), (2.0, 0.0), dt=0.06)
+    assert rec.mode == "hold" and f.policy.standstill.mode == 0
