@@ -82,6 +82,14 @@ class PolicyConfig:
             "the head-on corridor under the Burger limits"). 0 = off (the default: at
             1 s corridor-headon passes under the Burger limits, but the ideal world
             loses corridor-headon s1 and mixed s0).
+        retreat: a hold begun near the goal (``d0 < 2 eps_d``, as in mechanism 5) that
+            has led the robot more than ``retreat * 2**escapes`` m farther from its goal
+            than ``d0`` ends as a stall does (``escapes`` + 1: the next hold turns the
+            other way). Near the goal what a hold goes round is a neighbour, often one
+            parked at its own goal, and going round it the long way takes the robot
+            back; a hold begun farther out (a trap's wall) keeps the stall alone, since
+            the way out of a trap can lead far back (docs/filter.md, mechanism 5).
+            0.2 m by default; 0 = off.
     """
 
     tie: float = 0.2
@@ -97,6 +105,7 @@ class PolicyConfig:
     smooth: float = 0.2
     hold_dwell: float = 0.2
     resume_time: float = 0.0
+    retreat: float = 0.2
 
 
 DEFAULT_CONFIG = PolicyConfig()
@@ -209,7 +218,10 @@ def policy_step(
         if progressed:
             escapes = 0
         best, stalled = _closest_approach(state, d, dt, config.progress)
-        stall_ended = not released and stalled > config.stall * 2.0**escapes
+        stall_ended = not released and (
+            stalled > config.stall * 2.0**escapes
+            or retreated(d, d0, escapes, hold_release=hold_release, retreat=config.retreat)
+        )
         if stall_ended:
             released = True
             escapes += 1
@@ -253,6 +265,13 @@ def way_ahead_matters(
     ``goal_in_view`` is read whenever it is True.
     """
     return k_cir_free > hold_threshold or (state.hold and goal_distance <= state.d0)
+
+
+def retreated(d: float, d0: float, escapes: int, *, hold_release: float, retreat: float) -> bool:
+    """Whether a hold begun ``d0`` m from the goal has led the robot back to ``d`` m
+    from it past its bound: begun near the goal (``d0 < 2 eps_d``, where mechanism 5
+    releases halfway) and ``d > d0 + retreat * 2**escapes`` (``retreat`` > 0)."""
+    return retreat > 0.0 and d0 < 2.0 * hold_release and d > d0 + retreat * 2.0**escapes
 
 
 def _closest_approach(

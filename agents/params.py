@@ -95,7 +95,8 @@ class FilterParams:
             (the published algorithm), odd ``k >= 3`` = returns inside the robot
             dropped and a circular median over ``k`` rays.
         tie, stall, progress, release_fraction, sight_margin, climb, still_distance,
-            still_time, yield_time, still_goal_tolerance, smooth, hold_dwell, resume_time: the
+            still_time, yield_time, still_goal_tolerance, smooth, hold_dwell, resume_time,
+            retreat: the
             ``ce-cbf`` policy's
             numbers (:class:`agents.direction.PolicyConfig`, which holds their
             defaults and meaning; :attr:`policy`); the other variants ignore them.
@@ -137,6 +138,7 @@ class FilterParams:
     smooth: float = _POLICY.smooth
     hold_dwell: float = _POLICY.hold_dwell
     resume_time: float = _POLICY.resume_time
+    retreat: float = _POLICY.retreat
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -268,6 +270,7 @@ _RANGES: dict[str, tuple[float, Any, bool, bool]] = {
     "smooth": (0.0, math.inf, True, False),
     "hold_dwell": (0.0, math.inf, True, False),
     "resume_time": (0.0, math.inf, True, False),
+    "retreat": (0.0, math.inf, True, False),
 }
 #: The fields of FilterParams that make its :attr:`FilterParams.policy`.
 _POLICY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(PolicyConfig))

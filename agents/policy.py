@@ -34,7 +34,9 @@ hold / escape      free            ``progress``: d < d0 - min(eps_d, f d0);
                                    ``clear``: the way ahead is free and d <= d0;
                                    ``goal_in_view``: the goal is in sight
 hold / escape      escape / free   ``stall``: no new closest approach for
-                                   ``stall * 2**escapes`` s
+                                   ``stall * 2**escapes`` s; ``retreat``: begun
+                                   with d0 < 2 eps_d, d > d0 + ``retreat *
+                                   2**escapes``
 any                yield / push    ``yield`` / ``push``: still for ``still_time`` s
                                    (a push ends a running hold, and no hold starts
                                    while it lasts; a yield keeps a running hold or
@@ -54,6 +56,7 @@ from agents.direction import (
     PolicyConfig,
     PolicyState,
     policy_step,
+    retreated,
     yield_or_push,
 )
 from agents.standstill import NONE, PUSH, YIELD, StandstillState, standstill_step
@@ -211,7 +214,10 @@ def _hold_events(
         if goal_in_view:
             events.append("goal_in_view")
         elif after.escapes > before.escapes:
-            events.append("stall")
+            back = retreated(
+                d, before.d0, before.escapes, hold_release=hold_release, retreat=cfg.retreat
+            )
+            events.append("retreat" if back else "stall")
         elif d < before.d0 - min(hold_release, cfg.release_fraction * before.d0):
             events.append("progress")
         else:
