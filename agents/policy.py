@@ -167,14 +167,7 @@ class Policy:
             if self.standstill.draws != draws:
                 events.append(YIELDING if still == YIELD else PUSHING)
         self.state = state
-        if still == YIELD:
-            self.mode = YIELDING
-        elif still == PUSH:
-            self.mode = PUSHING
-        elif state.hold:
-            self.mode = ESCAPE if state.escapes else HOLD
-        else:
-            self.mode = FREE
+        self.mode = _mode(state, still)
         return PolicyOutput(k_cir, state.sign, self.mode, "+".join(events) if events else "")
 
     def elapse(self, dt: float) -> None:
@@ -196,8 +189,18 @@ class Policy:
         )
         left = max(0.0, still.left - dt)
         self.standstill = still._replace(left=left, mode=still.mode if left > 0.0 else NONE)
-        if self.mode in (YIELDING, PUSHING) and left == 0.0:
-            self.mode = (ESCAPE if self.state.escapes else HOLD) if self.state.hold else FREE
+        self.mode = _mode(self.state, self.standstill.mode)
+
+
+def _mode(state: PolicyState, still: int) -> str:
+    """The mode named by the hold state and the standstill mode (see the module table)."""
+    if still == YIELD:
+        return YIELDING
+    if still == PUSH:
+        return PUSHING
+    if state.hold:
+        return ESCAPE if state.escapes else HOLD
+    return FREE
 
 
 def _hold_events(
