@@ -356,7 +356,7 @@ class SafetyFilter:
             max_range=self.max_range,
             partial=True,
         )
-        return self._run_policy(k_free, dist, unom, grad, robot, ahead, ahead and goal_near)
+        return self._run_policy(k_free, dist, unom, grad, robot, ahead)
 
     def _run_policy(
         self,
@@ -366,12 +366,13 @@ class SafetyFilter:
         grad: tuple[float, float],
         robot: tuple[float, float],
         way_ahead_clear: bool,
-        goal_in_view: bool,
     ) -> float:
         """One step of the policy (:meth:`agents.policy.Policy.step`, its arguments as
         there; ``dist`` m, ``unom`` m/s, ``grad`` 1/m, ``robot`` m): keeps its event and
-        the hold state, and returns the k_cir to use."""
+        the hold state, and returns the k_cir to use. The goal is in view when the way
+        ahead is clear and the goal within LiDAR range, the robot's reach included."""
         p = self.params
+        goal_in_view = way_ahead_clear and dist + self._reach <= self.max_range
         out = self.policy.step(
             k_cir_free=k_free,
             goal_distance=dist,
@@ -441,8 +442,7 @@ class SafetyFilter:
                 # to go round). Before, a hold froze here: a robot that lost the wall it
                 # followed held on far beyond the stall time (doorway s8, 30 s).
                 dist = math.hypot(px - gxg, py - gyg)
-                goal_near = dist + self._reach <= self.max_range
-                self._run_policy(0.0, dist, unom, (0.0, 0.0), (px, py), True, goal_near)
+                self._run_policy(0.0, dist, unom, (0.0, 0.0), (px, py), True)
             step = self._free_step(unom)
         else:
             # the heading's cos and sin above, or the scan's own
