@@ -437,14 +437,14 @@ class LidarSafety:
             k *= self._s2
         diagonal[...] = self._s2 + self._noise  # k(x, x) + sigma_y^2
         beta = _solve(k_train, target)
-        # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w)
+        # w @ [x, y, |p|^2, 1] = (sum w x, sum w y, -, sum w); k_query holds sigma_f^2
         sx, sy, _, sw = np.dot(k_query * beta, rows[:n]).tolist()
-        il = self._inv_l2 * self._s2
+        il = self._inv_l2
         return LocalSafety(
             ext[:n],
             rows[:n, :2],
             beta,
-            self._s2 * sw + self._offset,
+            sw + self._offset,
             ((sx - qx * sw) * il, (sy - qy * sw) * il),
         )
 

@@ -102,14 +102,16 @@ def test_evaluate_matches_the_fitted_object():
     arrays(np.float64, st.tuples(st.integers(1, 80), st.just(2)), elements=st.floats(-0.5, 0.5)),
     st.floats(-0.1, 0.1),
     st.floats(-0.1, 0.1),
+    st.sampled_from([1.0, 0.5, 1.5]),
 )
-def test_fused_path_equals_the_reference_functions(points, qx, qy):
+def test_fused_path_equals_the_reference_functions(points, qx, qy, sigma_f):
     assume(no_ties(points, 0.05))
-    fused = gp.LidarSafety(360, min_distance=0.05, length_scale=ELL)
+    fused = gp.LidarSafety(360, min_distance=0.05, length_scale=ELL, sigma_f=sigma_f)
     res = fused(points, (points**2).sum(axis=1), qx, qy)
     kept = gp.thin_indices(gp.pairwise_sq_distances(points), 0.05)
-    model = gp.fit(points[kept], length_scale=ELL)
+    model = gp.fit(points[kept], length_scale=ELL, sigma_f=sigma_f)
     h, gx, gy = model.value_and_grad(qx, qy)
+    assert fused.value_at(res.points, res.beta, qx, qy) == pytest.approx(h, abs=1e-9)
     assert res.kept.tolist() == kept
     assert res.h == pytest.approx(h, abs=1e-9)
     assert res.grad[0] == pytest.approx(gx, abs=1e-8)
