@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from tests.stack import assert_report_matches, zencbf
@@ -17,6 +19,14 @@ def test_report_of_the_log_matches_the_runs_own_summary(tmp_path, variant):
 
 def test_report_matches_the_run_of_the_paper_trap(tmp_path):
     assert_report_matches(tmp_path, "nonconvex")
+    # the same log's holds: the first, +pi/2 along the back wall, ends by a stall
+    # (mechanism 4), and the robot then leaves the trap the other way
+    rep = zencbf("report", str(tmp_path / "run.mcap"), "--json", "--holds")
+    assert rep.returncode == 0, rep.stderr
+    first, *later = json.loads(rep.stdout)["holds"]["tb0"]
+    assert (first["sense"], first["ended_by"]) == (1, "stall")
+    assert first["farthest"] > first["start_distance"] + 0.5  # led back along the wall
+    assert all(h["start"] >= first["end"] for h in later)
 
 
 def test_report_matches_the_run_of_a_deadlocked_variant(tmp_path):

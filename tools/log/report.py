@@ -1,4 +1,5 @@
-"""``zencbf report FILE.mcap [--json]``: the per-robot summary of a run, from its log alone.
+"""``zencbf report FILE.mcap [--json] [--holds]``: the per-robot summary of a run, from its
+log alone (and with ``--holds`` every hold of every robot, :mod:`tools.log.holds`).
 
 Everything is recomputed from what crossed the wire, independently of the world
 process's own bookkeeping, so the report cross-checks the run's summary:
@@ -32,23 +33,11 @@ import numpy as np
 from schemas.geometry import segment_distances
 from schemas.robot import GOAL_TOLERANCE, LOOKAHEAD
 from schemas.scenario import Expect, ScenarioError, parse_scenario
+from tools.log import holds
 from tools.log.mcap_read import McapLogError
 from tools.log.recorder import METADATA_NAME
-from tools.log.runlog import RunLog, load_run
+from tools.log.runlog import RunLog, goal_at, load_run
 from world import outcome
-
-
-def _goal_at(series: Any, t: np.ndarray, fallback: tuple[float, float] | None) -> np.ndarray:
-    """(n, 2) goal in force at each time of ``t`` (the latest goal message at or before)."""
-    g = series.goals
-    out = np.full((t.size, 2), np.nan)
-    if fallback is not None:
-        out[:] = fallback
-    if g.shape[0]:
-        idx = np.searchsorted(g[:, 0], t, side="right") - 1
-        ok = idx >= 0
-        out[ok] = g[idx[ok], 1:3]
-    return out
 
 
 def _aligned_poses(run: RunLog) -> tuple[list[float], np.ndarray]:
@@ -99,7 +88,7 @@ def _reach(series: Any) -> tuple[float | None, float]:
     if not p.shape[0]:
         return None, math.nan
     look = p[:, 1:3] + LOOKAHEAD * np.column_stack([np.cos(p[:, 3]), np.sin(p[:, 3])])
-    goal = _goal_at(series, p[:, 0], series.goal if not series.goals.shape[0] else None)
+    goal = goal_at(series, p[:, 0])
     gap = look - goal
     near = np.flatnonzero(gap[:, 0] ** 2 + gap[:, 1] ** 2 <= GOAL_TOLERANCE**2)
     t_reach = float(round(p[near[0], 0], 9)) if near.size else None
@@ -250,18 +239,27 @@ def _run_clock(run: RunLog) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", metavar="FILE.mcap", help="a log written by `zencbf run`/`record`")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument(
+        "--holds",
+        action="store_true",
+        help="also list every hold of every robot (tools.log.holds): start, end, sense, d0, "
+        "closest and farthest goal distance, what ended it; with --json under 'holds'",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
     from tools.launch.run import format_table
 
     try:
-        summary = summarize(load_run(args.log))
+        run = load_run(args.log)
+        summary = summarize(run)
     except (McapLogError, ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    spans = holds.spans_by_robot(run.robots) if getattr(args, "holds", False) else None
     if args.json:
-        print(json.dumps(summary, indent=2))
+        out = summary if spans is None else {**summary, "holds": holds.as_json(spans)}
+        print(json.dumps(out, indent=2))
         return 0
     table = format_table(summary).splitlines()
     table[-1 - len(summary["violations"])] = (
@@ -273,4 +271,6 @@ def main(args: argparse.Namespace) -> int:
         print("note: the log ends before the run finished; this covers what it holds")
     for p in summary["problems"]:
         print(f"note: {p}")
+    if spans is not None:
+        print(holds.format_spans(spans))
     return 0

@@ -81,6 +81,21 @@ class RunLog:
     problems: list[str] = field(default_factory=list)
 
 
+def goal_at(series: RobotSeries, t: np.ndarray) -> np.ndarray:
+    """(n, 2) goal (m) in force at each time of ``t`` (s, shape (n,)): the latest goal
+    message at or before it; before the first, or with none sent, the map's goal
+    (``series.goal``; NaN without one)."""
+    g = series.goals
+    out = np.full((t.size, 2), np.nan)
+    if not g.shape[0] and series.goal is not None:
+        out[:] = series.goal
+    if g.shape[0]:
+        idx = np.searchsorted(g[:, 0], t, side="right") - 1
+        ok = idx >= 0
+        out[ok] = g[idx[ok], 1:3]
+    return out
+
+
 def _stamp_s(header: Any) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
