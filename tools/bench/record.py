@@ -41,6 +41,8 @@ from schemas.session import make_config
 from tools.log.recorder import LogWriter, Recorder, seq_attachment
 
 TARGET_RATE = 20_000
+#: longest wait (s) for a new publisher to learn of a matching subscriber (:func:`_matched`)
+MATCH_TIMEOUT = 5.0
 
 #: the nonconvex trap of docs/algorithm.md section 9 (closed polygon, m)
 TRAP = [
@@ -152,6 +154,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def _matched(publisher: Any, timeout: float = MATCH_TIMEOUT) -> Any:
+    """``publisher`` once it knows of a matching subscriber, or after ``timeout`` s.
+
+    A client session learns a new publisher's subscribers from its router only after the
+    declaration: a put made at once can be dropped on the publisher's side (a clean-clone
+    CI run lost the second key's first message so). Waiting on the matching status costs
+    a round trip per key, no fixed sleep."""
+    deadline = time.monotonic() + timeout
+    while not publisher.matching_status.matching and time.monotonic() < deadline:
+        time.sleep(0.002)
+    return publisher
+
+
 def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> None:
     """Publish (key, payload) pairs, each with its key's sequence number 0, 1, ... attached.
 
@@ -164,7 +179,7 @@ def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> No
     counters: dict[str, int] = {}
     for key, payload in messages:
         if key not in publishers:
-            publishers[key] = session.declare_publisher(key, congestion_control=block)
+            publishers[key] = _matched(session.declare_publisher(key, congestion_control=block))
             counters[key] = 0
         publishers[key].put(payload, attachment=seq_attachment(counters[key]))
         counters[key] += 1
