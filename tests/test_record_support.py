@@ -11,7 +11,7 @@ from contextlib import contextmanager
 import zenoh
 
 from schemas.session import make_config
-from tools.bench.record import free_port, publish_sequenced
+from tools.bench.record import free_port, publish_sequenced, until_matched
 
 
 @contextmanager
@@ -53,7 +53,7 @@ def settle(session: zenoh.Session, key: str = "zencbf/settle", *, timeout: float
     longer."""
     pub = session.declare_publisher(key)
     try:
-        if not wait_for(lambda: pub.matching_status.matching, timeout):
+        if not until_matched(pub, timeout):
             raise AssertionError(f"no subscriber matching {key!r} after {timeout} s")
     finally:
         pub.undeclare()

@@ -41,7 +41,7 @@ from schemas.session import make_config
 from tools.log.recorder import LogWriter, Recorder, seq_attachment
 
 TARGET_RATE = 20_000
-#: longest wait (s) for a new publisher to learn of a matching subscriber (:func:`_matched`)
+#: longest wait (s) for a new publisher to learn of a matching subscriber (:func:`until_matched`)
 MATCH_TIMEOUT = 5.0
 
 #: the nonconvex trap of docs/algorithm.md section 9 (closed polygon, m)
@@ -154,17 +154,20 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _matched(publisher: Any, timeout: float = MATCH_TIMEOUT) -> Any:
-    """``publisher`` once it knows of a matching subscriber, or after ``timeout`` s.
+def until_matched(publisher: Any, timeout: float = MATCH_TIMEOUT) -> bool:
+    """Wait until ``publisher`` knows of a matching subscriber, at most ``timeout`` s;
+    whether it does.
 
     A client session learns a new publisher's subscribers from its router only after the
     declaration: a put made at once can be dropped on the publisher's side (a clean-clone
     CI run lost the second key's first message so). Waiting on the matching status costs
     a round trip per key, no fixed sleep."""
     deadline = time.monotonic() + timeout
-    while not publisher.matching_status.matching and time.monotonic() < deadline:
+    while not publisher.matching_status.matching:
+        if time.monotonic() >= deadline:
+            return False
         time.sleep(0.002)
-    return publisher
+    return True
 
 
 def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> None:
@@ -179,7 +182,8 @@ def publish_sequenced(session: Any, messages: Iterable[tuple[str, bytes]]) -> No
     counters: dict[str, int] = {}
     for key, payload in messages:
         if key not in publishers:
-            publishers[key] = _matched(session.declare_publisher(key, congestion_control=block))
+            publishers[key] = session.declare_publisher(key, congestion_control=block)
+            until_matched(publishers[key])
             counters[key] = 0
         publishers[key].put(payload, attachment=seq_attachment(counters[key]))
         counters[key] += 1

@@ -89,33 +89,33 @@ def hold_spans(series: RobotSeries) -> list[HoldSpan]:
         ok = k >= 0
         gap = pose[k[ok], 1:3] - goal_at(series, t[ok])
         dist[ok] = np.hypot(gap[:, 0], gap[:, 1])
-    spans: list[HoldSpan] = []
+    bounds: list[tuple[int, int | None]] = []  # (first record, record that ended it)
     begin: int | None = None
-
-    def close(i: int | None) -> None:
-        seg = dist[begin : len(t) if i is None else i]
-        spans.append(
-            HoldSpan(
-                start=float(t[begin]),
-                end=None if i is None else float(t[i]),
-                sense=int(sense[begin]),
-                mode=modes[begin],
-                started_by=events[begin],
-                ended_by="" if i is None else _ended_by(events[i]),
-                start_distance=float(dist[begin]),
-                closest=float(np.nanmin(seg)) if np.isfinite(seg).any() else float("nan"),
-                farthest=float(np.nanmax(seg)) if np.isfinite(seg).any() else float("nan"),
-            )
-        )
-
     for i in range(len(t)):
         if begin is not None and (not held[i] or _starts_new(events[i])):
-            close(i)
+            bounds.append((begin, i))
             begin = None
         if held[i] and begin is None:
             begin = i
     if begin is not None:
-        close(None)
+        bounds.append((begin, None))
+    spans = []
+    for b, e in bounds:
+        seg = dist[b:e]
+        seen = bool(np.isfinite(seg).any())
+        spans.append(
+            HoldSpan(
+                start=float(t[b]),
+                end=None if e is None else float(t[e]),
+                sense=int(sense[b]),
+                mode=modes[b],
+                started_by=events[b],
+                ended_by="" if e is None else _ended_by(events[e]),
+                start_distance=float(dist[b]),
+                closest=float(np.nanmin(seg)) if seen else float("nan"),
+                farthest=float(np.nanmax(seg)) if seen else float("nan"),
+            )
+        )
     return spans
 
 

@@ -256,7 +256,7 @@ def main(args: argparse.Namespace) -> int:
     except (McapLogError, ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    spans = holds.spans_by_robot(run.robots) if getattr(args, "holds", False) else None
+    spans = holds.spans_by_robot(run.robots) if args.holds else None
     if args.json:
         out = summary if spans is None else {**summary, "holds": holds.as_json(spans)}
         print(json.dumps(out, indent=2))
